@@ -16,8 +16,9 @@ closest to the rail along the vertical is found (the "contact locus": where the 
 circumferential tangent lies in the rail's tangent plane); the vertical gap g(y_w) over the
 slices has one local minimum per potential contact (tread, flange root, flange: two-point
 contact). The vertical position follows from the wheel load (Hertz per patch), patches whose
-penetrated intervals touch are combined, and each gets an equivalent Hertz ellipse from the
-principal curvatures at its contact point.
+penetrated intervals touch are combined, each gets CONTACT's reference point and contact angle
+(squared-overlap weighted, :func:`reference_point`) and an equivalent Hertz ellipse from the
+principal curvatures at its deepest point.
 """
 
 from __future__ import annotations
@@ -127,7 +128,8 @@ class Patch:
     Contact point (the reference point, :func:`reference_point`; the deepest point of the rigid
     overlap until :func:`combine` moves it): y_rail, y_wheel in profile coordinates [m], point
     (3,) in the track frame of the left-type problem, theta its angle from the wheel's lowest
-    point; contact_angle of the normal from the vertical (positive towards the track centre);
+    point; contact_angle of the normal from the vertical (positive towards the track centre;
+    after :func:`combine` the overlap-weighted mean rail inclination, CONTACT's DELTCP);
     rolling_radius [m]. From the deepest point: A, B [1/m] the curvatures of the undeformed
     distance, gap0 its vertical gap at vertical = 0, stiffness its Hertz K [N/m^1.5].
     interval: the penetrated wheel slices; penetration: the vertical overlap [m]; creepage
@@ -359,8 +361,8 @@ def combine(track: Track, pose: Pose, patches: list[Patch], vertical: float,
             distance: float = 0.0) -> list[Patch]:
     """Keep the patches that penetrate at ``vertical``; merge those whose penetrated slice
     intervals overlap or lie less than ``distance`` [m] apart (CONTACT's D_COMB; the deeper one
-    keeps its Hertz data), then move each patch's contact point to its reference point
-    (:func:`reference_point`)."""
+    keeps its Hertz data), then move each patch's contact point and contact angle to its
+    reference point (:func:`reference_point`)."""
     active = [p for p in patches if p.gap0 + vertical < 0.0]
     for p in active:
         p.interval = penetrated_interval(p, vertical)
@@ -376,30 +378,40 @@ def combine(track: Track, pose: Pose, patches: list[Patch], vertical: float,
             merged.append(p)
     for p in merged:
         p.penetration = -(p.gap0 + vertical)
-        ref = _patch_at(track, pose, reference_point(p, vertical))
+        y_ref, angle = reference_point(track, p, vertical)
+        ref = _patch_at(track, pose, y_ref)
         p.y_wheel, p.y_rail, p.point, p.theta = ref.y_wheel, ref.y_rail, ref.point, ref.theta
-        p.contact_angle, p.rolling_radius = ref.contact_angle, ref.rolling_radius
+        p.contact_angle, p.rolling_radius = angle, ref.rolling_radius
     return merged
 
 
-def reference_point(patch: Patch, vertical: float) -> float:
-    """Wheel slice y_w [m] of a patch's contact reference point: the centre of its normal
-    force in the strip (Winkler) approximation of the rigid overlap.
+def reference_point(track: Track, patch: Patch, vertical: float) -> tuple[float, float]:
+    """(wheel slice y_w [m], contact angle [rad]) of a patch's contact reference point, as
+    CONTACT defines it: the centre of gravity of the rigid interpenetration weighted with the
+    squared overlap, and the same-weighted mean of the rail inclination over the patch.
 
-    A slice with vertical overlap d(y) against a wheel circle overlaps over a length ∝ √d
-    with a parabolic depth profile, so it carries a load ∝ d^(3/2); the reference point is the
-    d^(3/2)-weighted mean of y_w over the patch's interval (sampled locus). For a Hertzian
-    (symmetric) overlap it is the deepest point; for a wide, lop-sided one it moves towards
-    the bulk of the load.
+    A slice with vertical overlap d(y) against a wheel circle of radius R overlaps where
+    d − x²/2R > 0, and ∫ (d − x²/2R)² dx = (16/15) d^(5/2) √(2R): so each sampled slice of
+    the patch's interval weighs d^(5/2) (R varies by < 1 % over a patch; CONTACT uses one
+    curvature per patch too). The angle is the weighted mean of atan(−N'(y_r)) over the same
+    slices: for a Hertzian (symmetric) overlap both are those of the deepest point; for a wide,
+    lop-sided overlap (the centred S1002/UIC60 wheelset, two minima merged into one 17 mm wide
+    patch) they follow the bulk of the overlap. Source: CONTACT (E. Vollebregt, Apache-2.0),
+    ``m_wr_locatecp.f90``, ``compute_wgt_center_1d`` (squared-gap weighting, its default) and
+    ``set_cpatch_reference`` (weighted angle); the Manchester benchmark A-2.2 reference points
+    follow from it to a few µm (tests/test_wheelset.py).
     """
     locus = patch.locus
     lo, hi = patch.interval
-    inside = (locus.y_w >= lo) & (locus.y_w <= hi)
+    inside = (locus.y_w >= lo) & (locus.y_w <= hi) & np.isfinite(locus.gap)
     depth = np.clip(-(locus.gap[inside] + vertical), 0.0, None)
-    weight = np.nan_to_num(depth) ** 1.5
+    weight = depth ** 2.5
     if np.count_nonzero(weight) < 3:
-        return patch.y_wheel
-    return float(np.sum(locus.y_w[inside] * weight) / np.sum(weight))
+        return patch.y_wheel, patch.contact_angle
+    total = np.sum(weight)
+    inclination = np.arctan(-track.rail.z(locus.y_r[inside], 1))
+    return (float(np.sum(locus.y_w[inside] * weight) / total),
+            float(np.sum(inclination * weight) / total))
 
 
 # -- kinematics -----------------------------------------------------------------------------
