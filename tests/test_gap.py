@@ -177,3 +177,21 @@ def test_irregularities_shift_the_gap(track):
     np.testing.assert_allclose(h1[0] - h0[0], -expected_rail * np.ones((1, 20)), atol=1e-9)
     alpha = partner[0, :, :, 0]
     np.testing.assert_allclose(h2[0] - h0[0], -1e-6 * np.cos(9 * alpha + 0.3), atol=1e-9)
+
+
+def test_column_warm_start_needs_one_evaluation_per_point(track):
+    # The kernel runs serially along x and starts each point from the cubic extrapolation of
+    # the four previous solutions; on a tread contact the wheel is a circle along x (4th
+    # differences of h ~ dx⁴·3/R³ ≈ 1e-13 m at 0.2 mm), so after the first four points of a
+    # column the start meets a 1e-11 m tolerance at once (k = 0). Only the four start-up
+    # points of each column (4 % of a 100-point column) may need more; the result still
+    # equals the cold-started NumPy reference (converged to 1e-13 m) to 1e-11 m.
+    tables = _tables(track)
+    pose, (p,) = _loaded(track, -0.005, -0.012, -0.0003554)
+    rows = kernel_row(track, pose, _rail_grid(p, 100), tol=1e-11)[None]
+    h, _n, _partner, iters = kgap.gap_from_rail(rows, tables)
+    assert np.all(iters >= 0)
+    assert np.count_nonzero(iters[0, 4:] == 0) >= 0.98 * iters[0, 4:].size
+    precise = rows.copy()
+    precise[0, 22] = 1e-13
+    np.testing.assert_allclose(h[0], ref.gap_from_rail(precise, tables)[0][0], atol=1e-11)

@@ -25,11 +25,15 @@ grid x0, dx, y0, dy (14–17; for h_w: α0, dα, y_w0, dy), nx, ny (18–19), wh
 (20–21), Newton tolerance [m] (22), iteration limit (23), spare (24–26).
 Outputs (P, nx_max, ny_max[, k]): h [m], the unit normal (rail normal for h_r, wheel normal
 for h_w, rail coordinates), the partner point (α, y_w) for h_r or (x_r, y_r) for h_w, and the
-Newton iteration count (negative when not converged). One launch covers every grid point of
-every patch; the outer loop over (patch, row) runs in parallel.
+Newton iteration count k (k + 1 evaluations of the residual; negative when not converged).
+
+One launch covers every grid point of every patch. The outer loop over (patch, column j)
+runs in parallel; along a column (x for h_r, α for h_w) the point is serial, started from the
+cubic extrapolation of the last four solutions. Since the surfaces are nearly cylindrical in
+that direction, the start usually meets the tolerance at once (k = 0: one evaluation and one
+Newton step, kept), the profile table of the column is read once, and cos/sin α follow by
+rotations instead of trigonometric calls.
 """
-
-
 
 import numpy as np
 
@@ -128,12 +132,37 @@ def _rail(rail_tab: ti.template(), rail_meta: ti.template(), rail_irr: ti.templa
 
 
 @ti.func
-def _wheel(wheel_tab: ti.template(), wheel_meta: ti.template(), wheel_irr: ti.template(),
-           t: int, r0: float, b: float, alpha: float, y_d: float):
-    """(R, ∂R/∂α, ∂R/∂y_d) of the wheel surface."""
-    z, dz = _hermite(wheel_tab, wheel_meta, t, y_d - b, -1.0e3)
-    irr, dirr = _periodic(wheel_irr, t, alpha)
+def _wheel_radius(wheel_tab: ti.template(), wheel_meta: ti.template(), wheel_irr: ti.template(),
+                  irregular: int, t: int, r0: float, yw: float, alpha: float):
+    """(R, ∂R/∂α, ∂R/∂y_d) of the wheel surface at profile coordinate y_w = y_d − b; the
+    periodic table is read only when the wheel has irregularities (``irregular`` ≠ 0)."""
+    z, dz = _hermite(wheel_tab, wheel_meta, t, yw, -1.0e3)
+    irr, dirr = 0.0, 0.0
+    if irregular != 0:
+        irr, dirr = _periodic(wheel_irr, t, alpha)
     return r0 + z + irr, dirr, dz
+
+
+@ti.func
+def _rotate(c: float, s: float, d: float):
+    """(cos, sin) of α + d from those of α: the rotation by d, by its Taylor series for the
+    small steps of a Newton iteration (|d| < 1e-3 rad: truncation < 1e-21), else by cos/sin."""
+    cd, sd = 0.0, 0.0
+    if ti.abs(d) < 1.0e-3:
+        d2 = d * d
+        cd = 1.0 - d2 * (0.5 - d2 / 24.0)
+        sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0))
+    else:
+        cd, sd = ti.cos(d), ti.sin(d)
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@ti.func
+def _solve3(a, b, c, r):
+    """x with [a b c] x = r (columns a, b, c) by Cramer's rule."""
+    bc = b.cross(c)
+    det = a.dot(bc)
+    return ti.Vector([r.dot(bc), a.dot(r.cross(c)), a.dot(b.cross(r))], dt=ti.f64) / det
 
 
 @ti.func
@@ -146,138 +175,169 @@ def _placement(params: ti.template(), p: int):
     return C, g
 
 
+_FROM_RAIL = 0
+_FROM_WHEEL = 1
+
+
 @ti.func
-def _wheel_frame(R: float, Ra: float, Ry: float, alpha: float, yd: float):
-    """Wheel point (R cos α, y_d, R sin α) and its tangents ∂/∂α, ∂/∂y_d, wheelset frame."""
-    ca, sa = ti.cos(alpha), ti.sin(alpha)
-    point = ti.Vector([R * ca, yd, R * sa], dt=ti.f64)
-    t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
-    t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
-    return point, t_alpha, t_y
+def _extrapolate(q0, q1, q2, q3, known: int):
+    """Next value along a grid column from the last ``known`` (1–4) solutions q0 (latest), q1,
+    q2, q3 at equal spacing: the polynomial through them (constant up to cubic)."""
+    v = q0
+    if known == 2:
+        v = 2.0 * q0 - q1
+    elif known == 3:
+        v = 3.0 * q0 - 3.0 * q1 + q2
+    elif known >= 4:
+        v = 4.0 * q0 - 6.0 * q1 + 4.0 * q2 - q3
+    return v
 
 
 @ti.kernel
-def _gap_from_rail(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
-                   wheel_tab: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                   wheel_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
-                   wheel_irr: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                   rail_tab: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                   rail_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
-                   rail_irr: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                   rail_irr_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
-                   h: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                   normal: ti.types.ndarray(dtype=ti.f64, ndim=4),
-                   partner: ti.types.ndarray(dtype=ti.f64, ndim=4),
-                   iters: ti.types.ndarray(dtype=ti.i32, ndim=3)):
+def _gap(mode: ti.template(), wheel_irregular: ti.i32,
+         params: ti.types.ndarray(dtype=ti.f64, ndim=2),
+         wheel_tab: ti.types.ndarray(dtype=ti.f64, ndim=3),
+         wheel_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
+         wheel_irr: ti.types.ndarray(dtype=ti.f64, ndim=3),
+         rail_tab: ti.types.ndarray(dtype=ti.f64, ndim=3),
+         rail_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
+         rail_irr: ti.types.ndarray(dtype=ti.f64, ndim=3),
+         rail_irr_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
+         h: ti.types.ndarray(dtype=ti.f64, ndim=3),
+         normal: ti.types.ndarray(dtype=ti.f64, ndim=4),
+         partner: ti.types.ndarray(dtype=ti.f64, ndim=4),
+         iters: ti.types.ndarray(dtype=ti.i32, ndim=3)):
+    """h_r (mode _FROM_RAIL) or h_w (_FROM_WHEEL). One task per grid column (patch p, column
+    j: fixed y or y_w), serial along x or α: there the surfaces are nearly cylindrical, so the
+    solutions of the previous points, extrapolated, start the next one within the tolerance
+    or one Newton step of it, and the profile tables are read once per column."""
     P = params.shape[0]
-    nx_max = h.shape[1]
-    for row in range(P * nx_max):
-        p = row // nx_max
-        i = row % nx_max
+    ny_max = h.shape[2]
+    for column in range(P * ny_max):
+        p = column // ny_max
+        j = column % ny_max
         nx = ti.cast(params[p, 18], ti.i32)
-        ny = ti.cast(params[p, 19], ti.i32)
-        if i < nx:
+        if j < ti.cast(params[p, 19], ti.i32):
             C, g = _placement(params, p)
             b, r0 = params[p, 12], params[p, 13]
             tw = ti.cast(params[p, 20], ti.i32)
             tr = ti.cast(params[p, 21], ti.i32)
-            tol = params[p, 22]
+            tol2 = params[p, 22] * params[p, 22]
             max_iter = ti.cast(params[p, 23], ti.i32)
-            x = params[p, 14] + (i + 0.5) * params[p, 15]
-            alpha = 0.0
-            yd = 0.0
-            dist = 0.0
-            for j in range(ny):
-                y = params[p, 16] + (j + 0.5) * params[p, 17]
-                N, Nx, Ny = _rail(rail_tab, rail_meta, rail_irr, rail_irr_meta, tr, x, y)
-                n = ti.Vector([-Nx, -Ny, 1.0], dt=ti.f64).normalized()
-                xr = ti.Vector([x, y, N], dt=ti.f64)
-                if j == 0 or iters[p, i, j - 1] < 0:
-                    # start: the wheel point in the direction of the rail point from the axle
-                    local = C.transpose() @ (xr - g)
-                    alpha = ti.atan2(local[2], local[0])
-                    yd = local[1]
+            u0, du = params[p, 14], params[p, 15]  # x0, dx (h_r) or α0, dα (h_w)
+            v = params[p, 16] + (j + 0.5) * params[p, 17]  # y (h_r) or y_w (h_w) of the column
+            known = 0  # converged points just before this one in the column (at most 4 used)
+            if ti.static(mode == _FROM_RAIL):
+                # Eq. 8 in the wheelset frame: x_l + h n_l = (R cos α, y_d, R sin α) with
+                # x_l = C_WRᵀ(x_r − x_wcg), n_l = C_WRᵀ n_r; cos/sin α carried by rotations
+                Ct = C.transpose()
+                z, dz = _hermite(rail_tab, rail_meta, tr, v, 1.0e3)
+                q0 = ti.Vector([0.0, 0.0, 0.0], dt=ti.f64)  # (α, y_d, h) of the last solutions
+                q1, q2, q3 = q0, q0, q0
+                alpha, ca, sa, yd, dist = 0.0, 1.0, 0.0, 0.0, 0.0
+                for i in range(nx):
+                    x = u0 + (i + 0.5) * du
+                    irr, gx, gy = _bilinear(rail_irr, rail_irr_meta, tr, x, v)
+                    n = ti.Vector([-gx, dz - gy, 1.0], dt=ti.f64).normalized()
+                    xl = Ct @ (ti.Vector([x, v, irr - z], dt=ti.f64) - g)
+                    nl = Ct @ n
+                    if known == 0:
+                        # the wheel point in the direction of the rail point from the axle
+                        alpha = ti.atan2(xl[2], xl[0])
+                        ca, sa = ti.cos(alpha), ti.sin(alpha)
+                        yd = xl[1]
+                        dist = 0.0
+                    else:
+                        e = _extrapolate(q0, q1, q2, q3, known)
+                        ca, sa = _rotate(ca, sa, e[0] - alpha)
+                        alpha, yd, dist = e[0], e[1], e[2]
+                    it = -1
+                    for k in range(max_iter):
+                        yw = yd - b
+                        if not _on_table(wheel_meta, tw, yw):
+                            break  # beyond the wheel profile: no surface along this normal
+                        R, Ra, Ry = _wheel_radius(wheel_tab, wheel_meta, wheel_irr,
+                                                  wheel_irregular, tw, r0, yw, alpha)
+                        f = xl + dist * nl - ti.Vector([R * ca, yd, R * sa], dt=ti.f64)
+                        t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
+                        t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
+                        d = _solve3(nl, -t_alpha, -t_y, -f)
+                        # damped: at most 2 mm along the normal and the profile, 0.01 rad round
+                        dist += ti.math.clamp(d[0], -_MAX_STEP, _MAX_STEP)
+                        da = ti.math.clamp(d[1], -_MAX_STEP_ALPHA, _MAX_STEP_ALPHA)
+                        alpha += da
+                        ca, sa = _rotate(ca, sa, da)
+                        yd += ti.math.clamp(d[2], -_MAX_STEP, _MAX_STEP)
+                        if f.norm_sqr() < tol2:
+                            # converged; the step just taken (no new evaluation) leaves an error
+                            # of order |f|² / radius, so the next point's extrapolation is clean
+                            it = k
+                            break
+                    if it >= 0:
+                        q3, q2, q1 = q2, q1, q0
+                        q0 = ti.Vector([alpha, yd, dist], dt=ti.f64)
+                        known = ti.min(known + 1, 4)
+                    else:
+                        known = 0
+                    h[p, i, j] = dist
+                    for c in ti.static(range(3)):
+                        normal[p, i, j, c] = n[c]
+                    partner[p, i, j, 0] = alpha
+                    partner[p, i, j, 1] = yd - b
+                    iters[p, i, j] = it
+            else:
+                # Eq. 9-10: along the wheel normal at (α, y_d) to the rail; y_d fixed per column,
+                # α stepping by dα (cos/sin by rotation)
+                yd = b + v
+                z, Ry = _hermite(wheel_tab, wheel_meta, tw, v, -1.0e3)
+                cd, sd = ti.cos(du), ti.sin(du)
+                ca, sa = ti.cos(u0 + 0.5 * du), ti.sin(u0 + 0.5 * du)
+                q0, q1, q2, q3, dist = 0.0, 0.0, 0.0, 0.0, 0.0
+                for i in range(nx):
+                    alpha = u0 + (i + 0.5) * du
+                    if i > 0:
+                        ca, sa = ca * cd - sa * sd, sa * cd + ca * sd
+                    irr, dirr = 0.0, 0.0
+                    if wheel_irregular != 0:
+                        irr, dirr = _periodic(wheel_irr, tw, alpha)
+                    R = r0 + z + irr
+                    xw = C @ ti.Vector([R * ca, yd, R * sa], dt=ti.f64) + g
+                    t_alpha = ti.Vector([dirr * ca - R * sa, 0.0, dirr * sa + R * ca], dt=ti.f64)
+                    t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
+                    n = C @ t_alpha.cross(t_y).normalized()  # Eq. 7
                     dist = 0.0
-                else:
-                    # warm start from the neighbour along the row: shift y_d with the grid
-                    yd += params[p, 17]
-                it = -1
-                for k in range(max_iter):
-                    R, Ra, Ry = _wheel(wheel_tab, wheel_meta, wheel_irr, tw, r0, b, alpha, yd)
-                    point, t_alpha, t_y = _wheel_frame(R, Ra, Ry, alpha, yd)
-                    f = xr + dist * n - (C @ point + g)  # Eq. 8
-                    if f.norm() < tol:
-                        it = k
-                        break
-                    J = ti.Matrix.cols([n, -(C @ t_alpha), -(C @ t_y)])
-                    d = J.inverse() @ (-f)
-                    # damped: at most 2 mm along the normal and the profile, 5 mm round
-                    dist += ti.math.clamp(d[0], -_MAX_STEP, _MAX_STEP)
-                    alpha += ti.math.clamp(d[1], -_MAX_STEP_ALPHA, _MAX_STEP_ALPHA)
-                    yd += ti.math.clamp(d[2], -_MAX_STEP, _MAX_STEP)
-                if it >= 0 and not _on_table(wheel_meta, tw, yd - b):
-                    it = -1  # converged onto the "no surface" beyond the wheel profile
-                h[p, i, j] = dist
-                for c in ti.static(range(3)):
-                    normal[p, i, j, c] = n[c]
-                partner[p, i, j, 0] = alpha
-                partner[p, i, j, 1] = yd - b
-                iters[p, i, j] = it
-
-
-@ti.kernel
-def _gap_from_wheel(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
-                    wheel_tab: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                    wheel_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
-                    wheel_irr: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                    rail_tab: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                    rail_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
-                    rail_irr: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                    rail_irr_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
-                    h: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                    normal: ti.types.ndarray(dtype=ti.f64, ndim=4),
-                    partner: ti.types.ndarray(dtype=ti.f64, ndim=4),
-                    iters: ti.types.ndarray(dtype=ti.i32, ndim=3)):
-    P = params.shape[0]
-    nx_max = h.shape[1]
-    for row in range(P * nx_max):
-        p = row // nx_max
-        i = row % nx_max
-        nx = ti.cast(params[p, 18], ti.i32)
-        ny = ti.cast(params[p, 19], ti.i32)
-        if i < nx:
-            C, g = _placement(params, p)
-            b, r0 = params[p, 12], params[p, 13]
-            tw = ti.cast(params[p, 20], ti.i32)
-            tr = ti.cast(params[p, 21], ti.i32)
-            tol = params[p, 22]
-            max_iter = ti.cast(params[p, 23], ti.i32)
-            alpha = params[p, 14] + (i + 0.5) * params[p, 15]
-            for j in range(ny):
-                yd = b + params[p, 16] + (j + 0.5) * params[p, 17]
-                R, Ra, Ry = _wheel(wheel_tab, wheel_meta, wheel_irr, tw, r0, b, alpha, yd)
-                point, t_alpha, t_y = _wheel_frame(R, Ra, Ry, alpha, yd)
-                xw = C @ point + g
-                n = C @ t_alpha.cross(t_y).normalized()  # Eq. 7
-                dist = 0.0
-                it = -1
-                xr, yr = xw[0], xw[1]
-                for k in range(max_iter):
-                    # Eq. 10: the rail point below the wheel point along its normal
+                    if known > 0:
+                        dist = _extrapolate(q0, q1, q2, q3, known)
+                    it = -1
+                    xr, yr = xw[0], xw[1]
+                    for k in range(max_iter):
+                        # Eq. 10: the rail point below the wheel point along its normal
+                        xr = xw[0] - dist * n[0]
+                        yr = xw[1] - dist * n[1]
+                        N, Nx, Ny = _rail(rail_tab, rail_meta, rail_irr, rail_irr_meta, tr, xr, yr)
+                        f = xw[2] - dist * n[2] - N
+                        dist -= f / (-n[2] + Nx * n[0] + Ny * n[1])
+                        if f * f < tol2:
+                            it = k  # converged; the last step is kept (as for h_r)
+                            break
                     xr = xw[0] - dist * n[0]
                     yr = xw[1] - dist * n[1]
-                    N, Nx, Ny = _rail(rail_tab, rail_meta, rail_irr, rail_irr_meta, tr, xr, yr)
-                    f = xw[2] - dist * n[2] - N
-                    if ti.abs(f) < tol:
-                        it = k
-                        break
-                    dist -= f / (-n[2] + Nx * n[0] + Ny * n[1])
-                h[p, i, j] = dist
-                for c in ti.static(range(3)):
-                    normal[p, i, j, c] = n[c]
-                partner[p, i, j, 0] = xr
-                partner[p, i, j, 1] = yr
-                iters[p, i, j] = it
+                    if it >= 0 and _on_table(rail_meta, tr, yr):
+                        q3, q2, q1, q0 = q2, q1, q0, dist
+                        known = ti.min(known + 1, 4)
+                    else:
+                        known = 0  # no warm start from a failed point or one off the rail
+                    h[p, i, j] = dist
+                    for c in ti.static(range(3)):
+                        normal[p, i, j, c] = n[c]
+                    partner[p, i, j, 0] = xr
+                    partner[p, i, j, 1] = yr
+                    iters[p, i, j] = it
+
+
+def _irregular(tables) -> int:
+    """1 when any wheel table has out-of-roundness (a nonzero periodic table), else 0."""
+    return int(np.any(tables[2]))
 
 
 def _outputs(params: np.ndarray):
@@ -292,7 +352,7 @@ def gap_from_rail(params, tables):
     rail_tab, rail_meta, rail_irr, rail_irr_meta). Returns (h, normal, partner, iterations)."""
     params = np.ascontiguousarray(params, dtype=np.float64)
     out = _outputs(params)
-    _gap_from_rail(params, *tables, *out)
+    _gap(_FROM_RAIL, _irregular(tables), params, *tables, *out)
     return out
 
 
@@ -300,5 +360,5 @@ def gap_from_wheel(params, tables):
     """h_w for all patches in one launch (grid over α and y_w); same tables and outputs."""
     params = np.ascontiguousarray(params, dtype=np.float64)
     out = _outputs(params)
-    _gap_from_wheel(params, *tables, *out)
+    _gap(_FROM_WHEEL, _irregular(tables), params, *tables, *out)
     return out
