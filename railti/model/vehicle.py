@@ -221,6 +221,7 @@ class Vehicle:
         self._hold_stiffness, self._hold_damping = inertia * omega ** 2, 2.0 * inertia * omega
         self.n_internal = self.suspension.n_internal
         self.size = 12 * self.n + self.n_internal
+        self._kernel = None
 
     # -- state -----------------------------------------------------------------------------
     def split(self, y: np.ndarray):
@@ -272,7 +273,49 @@ class Vehicle:
                    extra_torque: float = 0.0, frames: FrameState | None = None) -> np.ndarray:
         """ẏ = f(t, y, contact forces); contact None means no wheel–rail forces.
         ``extra_torque`` [N m] is added to every wheelset's traction torque; ``frames`` are
-        those of time t if already at hand."""
+        those of time t if already at hand.
+
+        Evaluated by one Taichi launch (:mod:`railti.kernels.vehicle`); the same equations as
+        :meth:`derivative_reference`, the clear NumPy formulation the tests compare it with."""
+        frames = self.frames(t) if frames is None else frames
+        forces = None
+        if contact is not None:
+            forces = (contact.force, contact.moment, contact.point)
+        try:
+            return self._fast_rhs()(y, (frames.origin, frames.rotation, frames.velocity, frames.acceleration,
+                                        frames.omega, frames.alpha), forces, extra_torque)
+        except ArithmeticError:
+            raise InputError("rigid body: roll angle reached ±90°, where Cardan angles z-x-y are singular") from None
+
+    def _fast_rhs(self):
+        """The packed vehicle of :mod:`railti.kernels.vehicle`, built on first use (Taichi is
+        imported then, not when the vehicle is built)."""
+        if self._kernel is None:
+            from railti.kernels.vehicle import VehicleRhs
+
+            s, b = self.suspension, self.bodies
+            given = self.traction is not None and not isinstance(self.traction, str)
+            res = self.resistance
+            self._kernel = VehicleRhs(
+                mass=b.mass, inertia=b.inertia, inverse_inertia=b.inverse_inertia, gravity=-b.gravity[2],
+                bushings={"b_a": s.b_a, "b_b": s.b_b, "b_rho_a": s.b_rho_a, "b_rho_b": s.b_rho_b, "k": s.k,
+                          "c": s.c, "gap": s.gap, "k_stop": s.k_stop, "k_rot": s.k_rot, "c_rot": s.c_rot,
+                          "preload": s.preload, "has_rot": s.has_rot},
+                tables=[(i, axis, t.deflection, t.force) for i, axis, t in s.tables],
+                dampers={"d_a": s.d_a, "d_b": s.d_b, "d_rho_a": s.d_rho_a, "d_rho_b": s.d_rho_b,
+                         "d_c": s.d_c, "d_length0": s.d_length0, "d_ks": s.d_ks, "series": s.series},
+                wheelsets=self.wheelsets, parents=self.parents, rolling_radius=self.rolling_radius,
+                torques=self.traction if given else None, car_body=self.car_body, speed=self.speed,
+                resistance=None if res is None else (res.kind, res.density, res.drag_coefficient,
+                                                     res.area, res.davis),
+                traction="given" if given else self.traction,
+                hold=(self._hold_stiffness, self._hold_damping))
+        return self._kernel
+
+    def derivative_reference(self, t: float, y: np.ndarray, contact: ContactForces | None = None,
+                             extra_torque: float = 0.0, frames: FrameState | None = None) -> np.ndarray:
+        """:meth:`derivative` in plain NumPy (suspension, contact, longitudinal forces, then
+        Newton–Euler): the oracle of the kernel's tests, and the formulation to read."""
         q, u, z = self.split(y)
         frames = self.frames(t) if frames is None else frames
         ref = frames.origin[self.car_body]
