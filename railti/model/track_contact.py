@@ -3,29 +3,63 @@
 The :class:`TabulatedContact` is the ``ContactModel`` of :mod:`railti.model.vehicle` for real
 profiles: it turns :class:`~railti.model.vehicle.WheelsetKinematics`, the rail state (design
 irregularities, flexible-track deflection) and the wheel/rail surface irregularities into
-:class:`~railti.model.vehicle.ContactForces`, all wheels of all wheelsets vectorised, with the
-tangential problem of every patch in one batched FASTSIM launch.
+:class:`~railti.model.vehicle.ContactForces`, all patches of all wheels of all wheelsets
+vectorised, with the tangential problem of every patch in one batched FASTSIM launch.
 
-Geometry (the table method of GENSYS, SIMPACK, VAMPIRE). :func:`build_table` solves the rigid
-two-point contact of the wheelset without yaw over the lateral shift y relative to the rails
-(:func:`railti.model.conicity.rigid_contact`): roll φ_t(y), centre height z_t(y) and, per
-wheel, the contact point, contact angle γ, rolling radius, curvatures A, B and the Hertz
-constants c_N = N/δ^{3/2}, c_a = a/δ^{1/2}, c_b = b/δ^{1/2} (Hertz scales exactly so). At run
-time each wheel s (+1 left, −1 right) looks the table up at its own shift relative to its own
-rail, y − Δy_s, and its normal approach follows from the small displacement of the wheelset
-from that touching configuration (Δz = z − Δz_s − z_t, Δφ = φ − φ_t; the contact point at
-(0, e, −h) from the centre moves by Δφ (0, h, e) + (0, 0, Δz)):
+Geometry (the table method of GENSYS, SIMPACK, VAMPIRE, with two-point contact).
+:func:`build_table` solves the rigid contact of the wheelset without yaw over the lateral shift
+y relative to the rails (:func:`railti.model.conicity.geometry_functions`: both wheels
+touching): roll φ_t(y), centre height z_t(y). At that configuration each wheel's rigid vertical
+gap over its profile slices (:func:`railti.model.wheel_rail.search_contacts`) has one local
+minimum per potential contact patch (tread, flange root, flange); up to :data:`N_PATCHES` of
+them within :data:`GAP_WINDOW` of the touching one are tabulated per wheel, each with its
+contact point, contact angle γ, rolling radius R, curvatures A, B, the Hertz constants
+c_N = N/δ^{3/2}, c_a = a/δ^{1/2}, c_b = b/δ^{1/2} (Hertz scales exactly so) and its normal
+separation g_k = gap_k cos γ_k at the tabulated configuration (0 for the touching patch).
+The patches are followed from shift to shift (a patch keeps its slot while it exists), so the
+linear interpolation of the table between shifts joins the same patch.
 
-    δ_s = −[Δz cos γ + Δφ (e cos γ − s h sin γ)] + cos γ (N_irr(x, y_r) + R_irr(α))
+At run time each wheel s (+1 left, −1 right) looks the table up at its own shift relative to
+its own rail, y − Δy_s, and each of its patches k gets its own normal approach from the small
+displacement of the wheelset from that configuration (Δz = z − Δz_s − z_t, Δφ = φ − φ_t; the
+contact point at (0, e, −h) from the centre moves by Δφ (0, h, e) + (0, 0, Δz)):
 
-with the rail height irregularity N_irr (corrugation, at the contact point) and the wheel
-out-of-roundness R_irr at the wheel angle α = θ − π/2 of the contact (θ the pitch angle).
-Normal force N = c_N δ^{3/2} (δ > 0; otherwise the wheel is lifted off: zero force, flagged).
-Limitations of the 1-D table: one contact point per wheel (the first to touch; two-point
-contact on the flange root is not split), yaw does not move the contact point, and the
-contact sees the rail irregularity at its centre only (no contact filter over the patch).
+    δ_k = −[Δz cos γ + Δφ (e cos γ − s h sin γ)] − g_k + ½ ψ² sin γ L
+          + cos γ (N_irr(x_k, y_r) + R_irr(α_k)),        L = R tan γ − s e,
 
-Creepages are exact rigid kinematics at the contact point (as in
+with the rail height irregularity N_irr at the patch's contact point and the wheel
+out-of-roundness R_irr at the wheel angle α_k = θ − π/2 + x_lead/R of the contact (θ the pitch
+angle). A second patch thus starts to carry load where δ exceeds its separation g_k: the onset
+is continuous. Normal force N_k = c_N δ_k^{3/2} (δ_k > 0; otherwise no force).
+
+Yaw ψ (the table is for ψ = 0): the wheel circle through the contact, yawed, touches the
+(straight) rail where its tangent lies in the rail's tangent plane, at the angle
+θ_c = s ψ tan γ from its lowest point (first order; :func:`railti.model.wheel_rail.contact_locus`
+solves it exactly), so the contact point lies x_c = s ψ L ahead of the wheelset centre: the
+yawed axle carries the wheel by −s ψ e, and the contact leads the wheel's own centre by
+s ψ R tan γ (a flange contact, tan γ ≫ e/R, leads the axle). Minimising the gap over θ also
+closes it by R tan²γ ψ²/2 while the yawed axle's narrower track (e cos ψ) opens it by
+e tan γ ψ²/2: the ½ ψ² sin γ L term of δ_k (≈ 5 µm at 5 mrad on a flange, negligible on the
+tread). x_c enters the creepages (the rigid slip at the shifted point), the point of the
+force and the rail irregularity seen by the patch.
+
+Where two minima of the rigid gap are separated by a low saddle (S1002 on UIC60 1:40 near the
+contact-point jump at ±3.8 mm: 28 µm), their overlap regions merge at moderate loads into one
+conformal, non-Hertzian region. The table keeps both patches (two Hertz lobes, continuous in
+y and δ) but caps each patch's approach at :data:`CAP_FACTOR` times its prominence (the height
+of its lowest saddle above it; see :func:`_prominence`), beyond which the lobe's parabolic
+gap no longer describes the overlap: a minimum that disappears (folds into its saddle, where
+the prominence goes to 0) thereby loses its force continuously.
+
+Per wheel, the forces and moments of its patches are summed, the moments transferred to the
+wheel's contact point: the mean of its patches' points weighted by their vertical loads
+N_k cos γ_k (the first-touch patch's point when lifted off).
+
+Limitation: the contact sees the rail irregularity at its centre only (no contact filter over
+the patch); the lateral and vertical shifts of the contact point by yaw (second order) are
+neglected, as is the elastic interaction of two patches of one wheel.
+
+Creepages are exact rigid kinematics at each contact point (as in
 :mod:`railti.model.contact.linear_wheelset`): slip of the wheel material point minus the rail
 surface velocity over the reference speed V, along e_x and t₂ = n × e_x, spin ω·n / V, in
 the right-handed contact frame (e_x, t₂, n), n = (0, −s sin γ, cos γ).
@@ -33,7 +67,8 @@ the right-handed contact frame (e_x, t₂, n), n = (0, −s sin γ, cos γ).
 Tangential methods: ``"fastsim"`` (:func:`railti.model.contact.fastsim.solve_batch`, one
 launch per evaluation) or ``"linear"`` (Kalker's linear theory, Eq. 28–30).
 
-SI units: m, N, Pa, s, rad. Arrays indexed (wheelset, wheel) with wheel 0 left, 1 right.
+SI units: m, N, Pa, s, rad. Arrays indexed (wheelset, wheel) with wheel 0 left, 1 right, and
+(wheelset, wheel, patch) for the per-patch arrays.
 """
 
 from __future__ import annotations
@@ -41,6 +76,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from itertools import permutations
 from typing import Callable
 
 import numpy as np
@@ -50,46 +86,84 @@ from railti.model.contact import hertz
 from railti.model.contact.fastsim import solve_batch
 from railti.model.contact.kalker import creepage_coefficient_array
 from railti.model.materials import ContactMaterial
-from railti.model.rigid_body import cross
 from railti.model.vehicle import ContactForces, WheelsetKinematics
-from railti.model.wheel_rail import Pose, Track, _patch_at
+from railti.model.wheel_rail import Patch, Pose, Track, search_contacts
 
 SIDES = np.array([1.0, -1.0])                  # left, right
 TANGENTIAL = ("fastsim", "linear")
+N_PATCHES = 2                                  # potential contact patches per wheel
+GAP_WINDOW = 3.0e-3    # m: patches are followed up to this separation (approaches stay < 1 mm)
+CAP_FACTOR = 4.0       # a patch's approach is capped at this multiple of its prominence
+SWAP_FACTOR = 10.0     # see _prominence: keeps the cap continuous where two minima swap depth
+NO_SADDLE = 1.0        # m: prominence of a minimum without a saddle to a deeper one
+_SEARCH_STEP = 1.0e-4  # m: locus sampling of the table's contact search
 _HERTZ_REF_APPROACH = 1.0e-4                   # m, only a reference for the exact scaling
-# table columns per wheel
+_MIN_B_OVER_A = 1.0e-3  # a secondary minimum flatter than this is folding away: not tabulated
+# table columns per patch
 _COLS = ("point_y", "point_z", "contact_angle", "rolling_radius", "y_rail", "y_wheel",
-         "A", "B", "cN", "ca", "cb")
+         "A", "B", "cN", "ca", "cb", "gap", "cap", "lead")
+_C = {name: k for k, name in enumerate(_COLS)}
+_PY, _PZ, _GAMMA, _R, _YR, _YW, _CN, _CA, _CB, _GAP, _CAP, _LEAD = (
+    _C[k] for k in ("point_y", "point_z", "contact_angle", "rolling_radius", "y_rail", "y_wheel",
+                    "cN", "ca", "cb", "gap", "cap", "lead"))
 
 
 @dataclass(frozen=True)
 class ContactTable:
-    """Rigid contact geometry over the lateral shift (n,) [m] (see the module docstring):
-    roll (n,) [rad], vertical (n,) centre height [m]; ``wheel`` (n, 2, len(_COLS)) with the
-    per-wheel columns of ``_COLS`` (point_y signed in the track frame, point_z, γ, R [m],
-    y_rail, y_wheel profile coordinates [m], A, B [1/m], c_N [N/m^1.5], c_a, c_b [m^0.5])."""
+    """Rigid contact geometry over the lateral shifts (n,) [m], increasing, not evenly spaced
+    (see :func:`build_table`):
+    roll (n,) [rad], vertical (n,) centre height [m]; ``patches`` (n, 2, N_PATCHES, len(_COLS))
+    with the per-patch columns of ``_COLS`` (point_y signed in the track frame, point_z, γ,
+    R [m], y_rail, y_wheel profile coordinates [m], A, B [1/m], c_N [N/m^1.5], c_a, c_b
+    [m^0.5], gap g_k and cap [m] along the normal, lead R tan γ [m]); an empty slot has the
+    geometry of its nearest existing patch and cap 0 (it never touches). ``first`` (n, 2) the
+    slot of the touching (first-contact) patch."""
 
     lateral: np.ndarray
     roll: np.ndarray
     vertical: np.ndarray
-    wheel: np.ndarray
+    patches: np.ndarray
+    first: np.ndarray
+
+    def __post_init__(self):
+        n, P, m = self.lateral.size, self.patches.shape[2], len(_COLS)
+        # one row per (node, wheel): roll, vertical, then the patch columns; and its increment
+        node = np.concatenate([np.repeat(self.roll[:, None, None], 2, axis=1),
+                               np.repeat(self.vertical[:, None, None], 2, axis=1),
+                               self.patches.reshape(n, 2, P * m)], axis=2).reshape(2 * n, 2 + P * m)
+        diff = np.zeros_like(node)
+        diff[:-2] = node[2:] - node[:-2]
+        object.__setattr__(self, "_node", node)
+        object.__setattr__(self, "_diff", diff)
+        object.__setattr__(self, "_inverse_step", 1.0 / np.diff(self.lateral))
+
+    @property
+    def wheel(self) -> np.ndarray:
+        """(n, 2, len(_COLS)) the columns of each wheel's first-contact patch."""
+        n = self.lateral.size
+        return self.patches[np.arange(n)[:, None], np.arange(2)[None, :], self.first]
 
     def column(self, name: str) -> np.ndarray:
-        return self.wheel[:, :, _COLS.index(name)]
+        """(n, 2) column ``name`` of each wheel's first-contact patch."""
+        return self.wheel[:, :, _C[name]]
+
+    def patch_column(self, name: str) -> np.ndarray:
+        """(n, 2, N_PATCHES) column ``name`` of every patch slot."""
+        return self.patches[..., _C[name]]
 
     def lookup(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Linear interpolation at shifts y (nw, 2) (each wheel its own): (roll (nw, 2),
-        vertical (nw, 2), wheel columns (nw, 2, m), inside (nw, 2) bool: y within the table)."""
-        lo, step = self.lateral[0], self.lateral[1] - self.lateral[0]
-        u = (y - lo) / step
-        inside = (u >= 0.0) & (u <= self.lateral.size - 1)
-        k = np.clip(np.floor(u).astype(int), 0, self.lateral.size - 2)
-        w = np.clip(u - k, 0.0, 1.0)
-        side = np.broadcast_to(np.arange(2), y.shape)
-        cols = self.wheel[k, side] * (1.0 - w[..., None]) + self.wheel[k + 1, side] * w[..., None]
-        roll = self.roll[k] * (1.0 - w) + self.roll[k + 1] * w
-        vertical = self.vertical[k] * (1.0 - w) + self.vertical[k + 1] * w
-        return roll, vertical, cols, inside
+        vertical (nw, 2), patch columns (nw, 2, N_PATCHES, m), inside (nw, 2) bool: y within
+        the table)."""
+        lat = self.lateral
+        k = np.minimum(np.maximum(np.searchsorted(lat, y) - 1, 0), lat.size - 2)
+        u = (y - lat[k]) * self._inverse_step[k]
+        inside = (y >= lat[0]) & (y <= lat[-1])
+        w = np.minimum(np.maximum(u, 0.0), 1.0)
+        row = 2 * k + (0, 1)
+        vals = self._node[row] + w[..., None] * self._diff[row]
+        return (vals[..., 0], vals[..., 1], vals[..., 2:].reshape(y.shape + (self.patches.shape[2], len(_COLS))),
+                inside)
 
 
 _TABLE_CACHE: dict = {}
@@ -98,7 +172,10 @@ _TABLE_CACHE: dict = {}
 def build_table(track: Track, material: ContactMaterial, lateral_range: float = 0.012,
                 step: float = 2.5e-4) -> ContactTable:
     """Tabulate the rigid contact of ``track``'s wheelset over ±lateral_range every ``step``
-    [m]. Cached per (track, material, range, step) within the process (a few seconds each)."""
+    [m], plus a node at each shift where a wheel's first contact jumps from one patch to
+    another (both touch there; roll, height and the gaps have a kink, which the linear
+    interpolation then follows exactly). Cached per (track, material, range, step) within the
+    process (a few seconds each)."""
     from railti.model.conicity import geometry_functions
 
     key = (id(track.wheel), id(track.rail), track.gauge, track.gauge_height,
@@ -107,23 +184,159 @@ def build_table(track: Track, material: ContactMaterial, lateral_range: float = 
     if key in _TABLE_CACHE:
         return _TABLE_CACHE[key][1]
     g = geometry_functions(track, lateral_range, step)
-    wheel = np.zeros((g.lateral.size, 2, len(_COLS)))
-    for k, y in enumerate(g.lateral):
-        pose = Pose(float(y), float(g.vertical[k]), float(g.roll[k]), 0.0)
-        for c, (p_pose, sign) in enumerate(((pose, 1.0), (pose.mirrored(), -1.0))):
-            p = _patch_at(track, p_pose, float(g.y_wheel[k, c]))
-            if not (p.A > 0.0 and p.B > 0.0):
-                raise SolverError(f"contact table: non-Hertzian contact (A = {p.A:.3g}, B = {p.B:.3g} 1/m) "
-                                  f"at lateral shift {y * 1e3:.2f} mm, {('left', 'right')[c]} wheel; "
-                                  "reduce contact.lateral_range")
-            h = hertz.solve_approach(p.A, p.B, _HERTZ_REF_APPROACH, material)
-            wheel[k, c] = (sign * p.point[1], p.point[2], p.contact_angle, p.rolling_radius,
-                           p.y_rail, p.y_wheel, p.A, p.B,
-                           h.normal_force / _HERTZ_REF_APPROACH ** 1.5,
-                           h.a / _HERTZ_REF_APPROACH ** 0.5, h.b / _HERTZ_REF_APPROACH ** 0.5)
-    table = ContactTable(g.lateral.copy(), g.roll.copy(), g.vertical.copy(), wheel)
+    nodes = {float(y): (float(r), float(z)) for y, r, z in zip(g.lateral, g.roll, g.vertical)}
+    lobes = {y: _node_lobes(track, y, *rz) for y, rz in nodes.items()}
+    for c in range(2):
+        ys = sorted(lobes)
+        slots = _track_slots([lobes[y][c] for y in ys])
+        for k in range(len(ys) - 1):
+            a, b = _first_slot(slots[k]), _first_slot(slots[k + 1])
+            if a != b:
+                y, roll, z = _jump(track, ys[k], ys[k + 1], slots[k][a][0][0].y_wheel,
+                                   slots[k + 1][b][0][0].y_wheel, c, nodes[ys[k]][0])
+                nodes[y] = (roll, z)
+                lobes[y] = _node_lobes(track, y, roll, z)
+    ys = sorted(lobes)
+    n = len(ys)
+    patches = np.zeros((n, 2, N_PATCHES, len(_COLS)))
+    first = np.zeros((n, 2), dtype=int)
+    for c, sign in enumerate(SIDES):
+        slots = _track_slots([lobes[y][c] for y in ys])
+        for k in range(n):
+            for j in range(N_PATCHES):
+                patches[k, c, j] = _row(*slots[k][j], sign, material)
+            first[k, c] = _first_slot(slots[k])
+    table = ContactTable(np.array(ys), np.array([nodes[y][0] for y in ys]), np.array([nodes[y][1] for y in ys]),
+                         patches, first)
     _TABLE_CACHE[key] = (track, table)   # keep track alive so its profile ids stay unique
     return table
+
+
+def _node_lobes(track: Track, y: float, roll: float, vertical: float) -> tuple[list, list]:
+    """The lobes (see :func:`_lobes`) of the left and the right wheel at one table node."""
+    pose = Pose(y, vertical, roll, 0.0)
+    return (_lobes(track, pose, vertical, y, "left"), _lobes(track, pose.mirrored(), vertical, y, "right"))
+
+
+def _first_slot(row: list) -> int:
+    """Slot of the touching (smallest gap) existing lobe of one node's slots."""
+    return min((j for j in range(len(row)) if row[j][1]), key=lambda j: row[j][0][1])
+
+
+def _jump(track: Track, y0: float, y1: float, yw0: float, yw1: float, c: int, roll_guess: float):
+    """Shift y [m] in (y0, y1) where wheel c's first contact jumps from the patch at wheel
+    coordinate yw0 to the one at yw1 (both touch), with the roll [rad] and height [m] there."""
+    from scipy import optimize
+
+    from railti.model.conicity import rigid_contact
+
+    def gaps(y: float):
+        roll, z, _left, _right = rigid_contact(track, y, roll_guess)
+        found = _node_lobes(track, y, roll, z)[c]
+        g = []
+        for yw in (yw0, yw1):
+            near = min(found, key=lambda lobe: abs(lobe[0].y_wheel - yw))
+            g.append(near[1] if abs(near[0].y_wheel - yw) < 0.01 else math.inf)
+        return g, roll, z
+
+    def mismatch(y: float) -> float:
+        (g0, g1), _roll, _z = gaps(y)
+        return float(np.clip(g0 - g1, -1.0, 1.0))
+
+    y = optimize.brentq(mismatch, y0, y1, xtol=1e-8)
+    _g, roll, z = gaps(y)
+    return y, roll, z
+
+
+def _lobes(track: Track, pose: Pose, vertical: float, y: float, side: str) -> list[tuple[Patch, float, float]]:
+    """Potential contact patches of a (left-type) wheel at ``pose``: (patch, vertical gap
+    [m] at ``vertical``, prominence [m]), at most N_PATCHES, the closest first."""
+    found = search_contacts(track, pose, step=_SEARCH_STEP, window=GAP_WINDOW)
+    if not found:
+        raise SolverError(f"contact table: no contact point on the {side} wheel at lateral shift {y * 1e3:.2f} mm")
+    locus = found[0].locus
+    g = np.where(np.isfinite(locus.gap), locus.gap, np.inf)
+    out = []
+    for p in found:
+        i = int(np.clip(np.searchsorted(locus.y_w, p.y_wheel), 1, g.size - 2))
+        i = i - 1 + int(np.argmin(g[i - 1:i + 2]))
+        out.append((p, p.gap0 + vertical, _prominence(g, i, p.gap0)))
+    out.sort(key=lambda lobe: lobe[1])
+    deepest = out[0][0]
+    if not (deepest.A > 0.0 and deepest.B > 0.0):
+        raise SolverError(f"contact table: non-Hertzian contact (A = {deepest.A:.3g}, B = {deepest.B:.3g} 1/m) "
+                          f"at lateral shift {y * 1e3:.2f} mm, {side} wheel; reduce contact.lateral_range")
+    keep = [out[0]] + [lobe for lobe in out[1:] if lobe[0].B > _MIN_B_OVER_A * lobe[0].A]
+    return keep[:N_PATCHES]
+
+
+def _prominence(g: np.ndarray, i: int, g_min: float) -> float:
+    """Prominence [m] of the gap minimum g_min at sample i of the sampled gap g (inf where the
+    wheel slice has no contact): over both sides, the lowest of (saddle − g_min) +
+    SWAP_FACTOR·max(0, g_nb − g_min), with the saddle the maximum towards the neighbouring
+    minimum g_nb on that side. For the shallower of two minima this is the height of their
+    saddle above it (the depth of overlap at which their regions merge); the deeper one's grows
+    with their depth difference, so that the cap stays continuous where two minima swap depth;
+    NO_SADDLE where the gap rises to the end of the locus on both sides."""
+    best = NO_SADDLE
+    n = g.size
+    for d in (-1, 1):
+        j = i
+        while 0 <= j + d < n and g[j + d] >= g[j] and np.isfinite(g[j + d]):
+            j += d
+        if not (0 <= j + d < n) or not np.isfinite(g[j + d]) or j == i:
+            continue                          # rises to the end, or runs off the rail: no saddle
+        k = j
+        while 0 <= k + d < n and g[k + d] <= g[k]:
+            k += d
+        best = min(best, (g[j] - g_min) + SWAP_FACTOR * max(0.0, g[k] - g_min))
+    return float(best)
+
+
+def _track_slots(lobes: list[list]) -> list[list]:
+    """Assign the lobes of every table node to N_PATCHES slots so that a patch keeps its slot
+    from node to node (matched by the nearest wheel coordinate y_w; minima do not cross).
+    Returns per node per slot (lobe, exists); an empty slot takes the lobe of its nearest
+    node where the slot is filled (or the node's first lobe) with exists = False."""
+    n = len(lobes)
+    assign: list[list] = []
+    last: list = [None] * N_PATCHES          # y_w of each slot at the previous node (None: empty)
+    for k in range(n):
+        best, best_cost = None, math.inf
+        for perm in permutations(range(N_PATCHES), len(lobes[k])):
+            cost = 0.0
+            for lobe, j in zip(lobes[k], perm):
+                cost += abs(lobe[0].y_wheel - last[j]) if last[j] is not None else 0.05
+            if cost < best_cost:
+                best, best_cost = perm, cost
+        row = [None] * N_PATCHES
+        for lobe, j in zip(lobes[k], best):
+            row[j] = lobe
+        assign.append(row)
+        last = [lobe[0].y_wheel if lobe is not None else None for lobe in row]
+    out = []
+    for k in range(n):
+        row = []
+        for j in range(N_PATCHES):
+            if assign[k][j] is not None:
+                row.append((assign[k][j], True))
+                continue
+            near = [m for m in sorted(range(n), key=lambda m: (abs(m - k), m)) if assign[m][j] is not None]
+            row.append((assign[near[0]][j] if near else lobes[k][0], False))
+        out.append(row)
+    return out
+
+
+def _row(lobe: tuple[Patch, float, float], exists: bool, sign: float, material: ContactMaterial) -> np.ndarray:
+    """The table columns (_COLS) of one patch slot."""
+    p, gap, prominence = lobe
+    h = hertz.solve_approach(p.A, p.B, _HERTZ_REF_APPROACH, material)
+    cg = math.cos(p.contact_angle)
+    cap = CAP_FACTOR * prominence * cg if exists else 0.0
+    return np.array([sign * p.point[1], p.point[2], p.contact_angle, p.rolling_radius, p.y_rail, p.y_wheel,
+                     p.A, p.B, h.normal_force / _HERTZ_REF_APPROACH ** 1.5,
+                     h.a / _HERTZ_REF_APPROACH ** 0.5, h.b / _HERTZ_REF_APPROACH ** 0.5,
+                     max(gap, 0.0) * cg, cap, p.rolling_radius * math.tan(p.contact_angle)])
 
 
 @dataclass
@@ -149,9 +362,18 @@ SurfaceProvider = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 @dataclass
 class ContactDetail:
-    """The last evaluation, per wheel (nw, 2): normal force N [N], approach δ [m], semi-axes
-    a, b [m], p0 [Pa], contact angle γ [rad], y_rail [m], in_contact; inside (the shift lies
-    within the table)."""
+    """The last evaluation, per wheel (nw, 2): normal force N [N] (sum over the wheel's
+    patches), approach δ [m] (the equivalent approach 3N / (2 Σ_k dN_k/dδ_k) of the touching
+    patches, so that 3N/(2δ) is the wheel's contact stiffness; with one patch its approach; the
+    largest patch approach, ≤ 0, when lifted off), semi-axes a, b [m], contact angle γ [rad]
+    and y_rail [m] of the dominant patch (largest normal force), p0 [Pa] the largest of the
+    patches, in_contact (any patch); inside (the shift lies within the table); tangential
+    (nw, 2, 3) Fx, Fy, Mz of the dominant patch in its contact frame.
+
+    Per patch (nw, 2, N_PATCHES) where given: patch_normal [N], patch_approach [m] (capped),
+    patch_p0 [Pa], patch_contact_angle [rad], patch_in_contact; patch_point (…, 3) [m] in the
+    track frame, patch_creepage (…, 3) (ξ, η, φ [1/m]), patch_tangential (…, 3) Fx, Fy [N],
+    Mz [N m] in the patch's contact frame."""
 
     normal: np.ndarray
     approach: np.ndarray
@@ -163,6 +385,14 @@ class ContactDetail:
     in_contact: np.ndarray
     inside: np.ndarray
     tangential: np.ndarray      # (nw, 2, 3) Fx, Fy, Mz in the contact frame
+    patch_normal: np.ndarray | None = None
+    patch_approach: np.ndarray | None = None
+    patch_p0: np.ndarray | None = None
+    patch_contact_angle: np.ndarray | None = None
+    patch_in_contact: np.ndarray | None = None
+    patch_point: np.ndarray | None = None
+    patch_creepage: np.ndarray | None = None
+    patch_tangential: np.ndarray | None = None
 
 
 @dataclass
@@ -175,14 +405,19 @@ class StageTimes:
     calls: int = 0
 
 
+_S3 = SIDES[None, :, None]                     # side sign per (wheelset, wheel, patch)
+_DETAIL = 12                                   # columns gathered for the dominant patch
+
+
 class TabulatedContact:
     """The table-based contact model; see the module docstring.
 
     ``rails(t, kin) -> RailInputs`` gives the rail offsets and rates (None: ideal rigid rails);
-    ``rail_irregularity(x (nw,2), y_rail (nw,2), side (nw,2)) -> N_irr [m]`` (x the track
-    distance of the contact, kin.station + the wheelset's x) and
-    ``wheel_irregularity(alpha (nw,2), wheelset (nw,2), side) -> R_irr [m]`` add surface
-    irregularities (None: ideal). ``mu`` the friction coefficient; ``fastsim_grid`` (nx, ny).
+    ``rail_irregularity(x (nw,2,P), y_rail (nw,2,P), side (nw,2,P)) -> N_irr [m]`` (x the track
+    distance of the contact, kin.station + the wheelset's x + the patch's lead) and
+    ``wheel_irregularity(alpha (nw,2,P), wheelset (nw,2,P), side) -> R_irr [m]`` add surface
+    irregularities (None: ideal); both are elementwise, any array shape. ``mu`` the friction
+    coefficient; ``fastsim_grid`` (nx, ny).
     """
 
     def __init__(self, table: ContactTable, material: ContactMaterial, *, tangential: str = "fastsim",
@@ -210,68 +445,119 @@ class TabulatedContact:
         if not V > 0.0:
             raise InputError(f"contact: the creepages need a running speed > 0 m/s, got {V:g}")
         nw = kin.position.shape[0]
-        s = SIDES[None, :]
+        P = self.table.patches.shape[2]
+        s = _S3
         rails = self.rails(kin.time, kin) if self.rails is not None else RailInputs.zero(nw)
-        y, z = kin.position[:, 1][:, None], kin.position[:, 2][:, None]
-        roll, pitch = kin.angles[:, 0][:, None], kin.angles[:, 1][:, None]
-        roll_t, z_t, cols, inside = self.table.lookup(y - rails.dy)
-        c = {name: cols[..., k] for k, name in enumerate(_COLS)}
-        gamma = c["contact_angle"]
+        pos, ang = kin.position, kin.angles
+        shift = pos[:, 1:2] - rails.dy                      # each wheel's shift from its rail
+        roll_t, z_t, c, inside = self.table.lookup(shift)
+        gamma = c[..., _GAMMA]
         cg, sg = np.cos(gamma), np.sin(gamma)
-        arm = c["point_y"] - (y - rails.dy)                 # e: contact point from the centre
-        height = z_t - c["point_z"]                          # h
-        d_z = z - rails.dz - z_t
-        d_roll = roll - roll_t
-        approach = -(d_z * cg + d_roll * (arm * cg - s * height * sg))
-        x_contact = kin.station[:, None] + kin.position[:, 0][:, None]
-        if self.rail_irregularity is not None:
-            approach = approach + cg * self.rail_irregularity(np.broadcast_to(x_contact, approach.shape), c["y_rail"],
-                                                              np.broadcast_to(s, approach.shape))
-        if self.wheel_irregularity is not None:
-            alpha = pitch - 0.5 * math.pi
-            approach = approach + cg * self.wheel_irregularity(
-                np.broadcast_to(alpha, approach.shape), np.broadcast_to(np.arange(nw)[:, None], approach.shape),
-                np.broadcast_to(s, approach.shape))
+        ssg = s * sg
+        arm = c[..., _PY] - shift[..., None]                # e: contact point from the centre
+        rel_z = c[..., _PZ] - z_t[..., None]                # −h
+        d_z = (pos[:, 2:3] - rails.dz - z_t)[..., None]
+        d_roll = (ang[:, 0:1] - roll_t)[..., None]
+        psi = ang[:, 2, None, None]
+        lead = c[..., _LEAD] - s * arm                      # L = R tan γ − s e
+        x_c = (s * psi) * lead
+        approach = (0.5 * psi * psi) * sg * lead - d_z * cg - d_roll * (arm * cg + ssg * rel_z) - c[..., _GAP]
+        if self.rail_irregularity is not None or self.wheel_irregularity is not None:
+            approach = approach + cg * self._surfaces(kin, c, x_c, approach.shape)
+        approach = np.minimum(approach, c[..., _CAP])
         in_contact = approach > 0.0
-        depth = np.where(in_contact, approach, 0.0)
+        depth = np.maximum(approach, 0.0)
 
-        point = np.empty((nw, 2, 3))
-        point[..., 0] = kin.position[:, 0][:, None]
-        point[..., 1] = y + arm
-        point[..., 2] = c["point_z"] + rails.dz + (z - rails.dz - z_t) + d_roll * arm
-        n = np.stack([np.zeros_like(gamma), -s * sg, cg], axis=-1)
-        t2 = np.stack([np.zeros_like(gamma), cg, s * sg], axis=-1)
-        r = kin.position[:, None, :]
-        rail_velocity = np.stack([np.zeros_like(rails.vy), rails.vy, rails.vz], axis=-1)
-        slip = kin.velocity_abs[:, None, :] + cross(kin.omega[:, None, :], point - r) - rail_velocity
-        creepage = np.stack([slip[..., 0] / V, np.sum(slip * t2, axis=-1) / V,
-                             np.sum(kin.omega[:, None, :] * n, axis=-1) / V], axis=-1)
+        # rigid slip of the wheel at each contact point, relative to the rail surface
+        rel_z = rel_z + d_roll * arm
+        w = kin.omega[:, None, None, :]
+        wx, wy, wz = w[..., 0], w[..., 1], w[..., 2]
+        va = kin.velocity_abs
+        slip_x = va[:, 0, None, None] + wy * rel_z - wz * arm
+        slip_y = (va[:, 1:2] - rails.vy)[..., None] + wz * x_c - wx * rel_z
+        slip_z = (va[:, 2:3] - rails.vz)[..., None] + wx * arm - wy * x_c
+        creepage = np.stack([slip_x, slip_y * cg + slip_z * ssg, wz * cg - wy * ssg], axis=-1) / V
         t1 = time.perf_counter()
 
         sqrt_d = np.sqrt(depth)
-        normal = c["cN"] * depth * sqrt_d
-        a, b = c["ca"] * sqrt_d, c["cb"] * sqrt_d
-        p0 = np.where(in_contact, 1.5 * normal / (math.pi * np.where(in_contact, a * b, 1.0)), 0.0)
-        t2_ = time.perf_counter()
+        normal = c[..., _CN] * depth * sqrt_d
+        a, b = c[..., _CA] * sqrt_d, c[..., _CB] * sqrt_d
+        p0 = (1.5 / math.pi) * normal / np.where(in_contact, a * b, 1.0)
+        t2 = time.perf_counter()
 
-        tang = np.zeros((nw, 2, 3))
-        on = np.flatnonzero(in_contact.ravel())
+        tang = np.zeros((nw, 2, P, 3))
+        on = np.flatnonzero(in_contact)
         if on.size:
             tang.reshape(-1, 3)[on] = self._tangential(a.ravel()[on], b.ravel()[on], normal.ravel()[on],
                                                       creepage.reshape(-1, 3)[on], V)
         t3 = time.perf_counter()
 
-        force = tang[..., 0:1] * np.array([1.0, 0.0, 0.0]) + tang[..., 1:2] * t2 + normal[..., None] * n
-        moment = tang[..., 2:3] * n
-        self.last = ContactDetail(normal=normal, approach=approach, a=a, b=b, p0=p0, contact_angle=gamma,
-                                  y_rail=c["y_rail"], in_contact=in_contact, inside=inside, tangential=tang)
+        point = np.empty((nw, 2, P, 3))
+        point[..., 0] = pos[:, 0, None, None] + x_c
+        point[..., 1] = pos[:, 1, None, None] + arm
+        point[..., 2] = pos[:, 2, None, None] + rel_z
+        force = np.empty((nw, 2, P, 3))
+        force[..., 0] = tang[..., 0]
+        force[..., 1] = tang[..., 1] * cg - normal * ssg
+        force[..., 2] = tang[..., 1] * ssg + normal * cg
+        moment = tang[..., 2:3] * np.stack([np.zeros_like(cg), -ssg, cg], axis=-1)
+        forces, detail = self._per_wheel(normal, approach, in_contact, depth, cg, point, force, moment,
+                                         np.stack([a, b, gamma, c[..., _YR]], axis=-1), creepage, tang)
+        self.last = ContactDetail(
+            normal=detail["normal"], approach=detail["approach"], a=detail["a"], b=detail["b"],
+            p0=p0.max(axis=-1), contact_angle=detail["gamma"], y_rail=detail["y_rail"],
+            in_contact=forces.in_contact, inside=inside, tangential=detail["tangential"],
+            patch_normal=normal, patch_approach=approach, patch_p0=p0, patch_contact_angle=gamma,
+            patch_in_contact=in_contact, patch_point=point, patch_creepage=creepage, patch_tangential=tang)
         tm = self.times
-        tm.geometry += t1 - t0
-        tm.normal += t2_ - t1
-        tm.tangential += t3 - t2_
+        tm.geometry += (t1 - t0) + (time.perf_counter() - t3)
+        tm.normal += t2 - t1
+        tm.tangential += t3 - t2
         tm.calls += 1
-        return ContactForces(force=force, moment=moment, point=point, normal=normal,
-                             creepage=creepage, in_contact=in_contact)
+        return forces
+
+    def _surfaces(self, kin: WheelsetKinematics, c: np.ndarray, x_c: np.ndarray, shape) -> np.ndarray:
+        """Vertical surface irregularity N_irr + R_irr [m] at each patch (nw, 2, P)."""
+        nw = shape[0]
+        out = np.zeros(shape)
+        side = np.broadcast_to(_S3, shape)
+        if self.rail_irregularity is not None:
+            x = (kin.station + kin.position[:, 0])[:, None, None] + x_c
+            out = out + self.rail_irregularity(x, c[..., _YR], side)
+        if self.wheel_irregularity is not None:
+            alpha = (kin.angles[:, 1] - 0.5 * math.pi)[:, None, None] + x_c / c[..., _R]
+            out = out + self.wheel_irregularity(alpha, np.broadcast_to(np.arange(nw)[:, None, None], shape), side)
+        return out
+
+    @staticmethod
+    def _per_wheel(normal, approach, in_contact, depth, cg, point, force, moment, cols, creepage, tang):
+        """Sum the patches of each wheel: ContactForces at the wheel's contact point and the
+        per-wheel detail (dominant patch: largest normal force, or largest approach when
+        lifted off)."""
+        total = normal.sum(axis=-1)
+        key = np.where(in_contact, normal, approach - 1.0)
+        dom = np.argmax(key, axis=-1)[..., None, None]
+        packed = np.concatenate([cols, creepage, tang, point], axis=-1)
+        pick = np.take_along_axis(packed, dom, axis=2)[:, :, 0]
+        weight = normal * cg
+        wsum = weight.sum(axis=-1)
+        on = wsum > 0.0
+        ref = np.where(on[..., None], np.einsum("ijk,ijkl->ijl", weight, point) / np.where(on, wsum, 1.0)[..., None],
+                       pick[..., 10:13])
+        arm = point - ref[:, :, None, :]
+        transfer = np.empty_like(force)
+        transfer[..., 0] = arm[..., 1] * force[..., 2] - arm[..., 2] * force[..., 1]
+        transfer[..., 1] = arm[..., 2] * force[..., 0] - arm[..., 0] * force[..., 2]
+        transfer[..., 2] = arm[..., 0] * force[..., 1] - arm[..., 1] * force[..., 0]
+        any_on = in_contact.any(axis=-1)
+        # 3N / (2 dN/dδ) with dN_k/dδ_k = 3N_k / (2δ_k)
+        stiff = np.where(in_contact, normal / np.where(in_contact, depth, 1.0), 0.0).sum(axis=-1)
+        eq = np.where(any_on, total / np.where(any_on, stiff, 1.0), approach.max(axis=-1))
+        forces = ContactForces(force=force.sum(axis=2), moment=(moment + transfer).sum(axis=2), point=ref,
+                               normal=total, creepage=pick[..., 4:7], in_contact=any_on)
+        detail = {"normal": total, "approach": eq, "a": pick[..., 0], "b": pick[..., 1], "gamma": pick[..., 2],
+                  "y_rail": pick[..., 3], "tangential": pick[..., 7:10]}
+        return forces, detail
 
     def _tangential(self, a, b, normal, creepage, V) -> np.ndarray:
         """(m, 3) Fx, Fy [N], Mz [N m] of m patches in their contact frames."""
