@@ -262,3 +262,54 @@ def test_patches_combine_by_distance(track):
     (one,) = combine(track, pose, [replace(p) for p in candidates], vertical, 1.1 * gap)
     assert one.interval == pytest.approx((apart[0].interval[0], apart[1].interval[1]))
     assert one.gap0 == min(p.gap0 for p in apart)
+
+
+# -- search internals against independent evaluations ----------------------------------------
+
+def test_envelope_arrays_equal_the_profile_spline(track):
+    # wheel_rail._Envelope evaluates the profile's own spline (z, z', z'') from its
+    # coefficients; the oracle is Profile.z (SciPy's PPoly), NaN outside the profile.
+    from railti.model.wheel_rail import _envelope
+
+    for prof in (track.wheel, track.rail):
+        lo, hi = prof.y_range
+        y = np.concatenate([np.linspace(lo, hi, 2001), [lo - 1e-3, hi + 1e-3]])
+        for got, nu in zip(_envelope(prof)(y), (0, 1, 2)):
+            np.testing.assert_allclose(got, prof.z(y, nu), rtol=1e-12, atol=1e-15)
+
+
+def test_solve_vertical_meets_the_load_as_a_bracketing_root_finder(track):
+    # Newton on the Hertz load of the two-point contact (two patches, one shared vertical)
+    # against scipy's brentq on the same force function; the load within 1e-9 relative.
+    from scipy.optimize import brentq
+
+    from railti.model.wheel_rail import hertz_stiffness
+
+    pose = Pose(-0.005, 0.0, -0.0003554, -0.012).mirrored()
+    patches = search_contacts(track, pose)
+    assert len(patches) >= 2
+
+    def force(z):
+        return sum(hertz_stiffness(p, MATERIAL) * math.cos(p.contact_angle) ** 2.5
+                   * max(-(p.gap0 + z), 0.0) ** 1.5 for p in patches)
+
+    top = -min(p.gap0 for p in patches)
+    z_ref = brentq(lambda z: force(z) - 1e4, top - 1e-3, top, xtol=1e-16, rtol=1e-15)
+    z = solve_vertical(patches, 1e4, MATERIAL)
+    assert z == pytest.approx(z_ref, abs=1e-13)
+    assert force(z) == pytest.approx(1e4, rel=1e-9)
+
+
+def test_locus_warm_start_converges_to_the_same_points(track):
+    # contact_locus from θ = 0 and from perturbed starting angles (±0.05 rad) must find the
+    # same minimising circle points (a yawed case, θ up to ~0.02 rad): the Newton fixed point
+    # does not depend on the start; to 1e-12 rad.
+    from railti.model.wheel_rail import contact_locus
+
+    pose = Pose(0.0085, 0.0, 0.0, 0.02)
+    y = np.linspace(-0.03, 0.03, 121)
+    cold = contact_locus(track, pose, y)
+    ok = np.isfinite(cold.gap)
+    warm = contact_locus(track, pose, y, cold.theta + 0.05 * np.sin(40 * y))
+    np.testing.assert_allclose(warm.theta[ok], cold.theta[ok], atol=1e-12)
+    np.testing.assert_allclose(warm.gap[ok], cold.gap[ok], atol=1e-14)

@@ -24,11 +24,11 @@ principal curvatures at its deepest point.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
-from scipy import optimize
 
 from railti.errors import InputError, SolverError
 from railti.model.contact import hertz
@@ -136,6 +136,7 @@ class Patch:
     (ξ, η, φ [1/m]) and rolling speed [m/s]; results filled in by the solvers: normal_force,
     fx, fs [N], mn [N m], pmax [Pa], Hertz (or equivalent) semi-axes a, b [m], element counts;
     for the exact solver its grid and maps (gap, pressure, px, py). locus: the sampled locus.
+    hertz_unit: (a, b, δ) of its Hertz ellipse at 1 N (cached by the Hertz solver).
     """
 
     y_wheel: float
@@ -164,6 +165,7 @@ class Patch:
     maps: dict = field(default_factory=dict)
     locus: "Locus | None" = None
     stiffness: float | None = None
+    hertz_unit: tuple[float, float, float] | None = None
 
     @property
     def frame(self) -> np.ndarray:
@@ -176,58 +178,110 @@ class Patch:
         return np.array([self.fx, self.fs, self.normal_force]) @ self.frame
 
 
+# -- profile splines -------------------------------------------------------------------------
+
+class _Envelope:
+    """A profile's envelope spline z(y) as plain arrays, for evaluating z, z', z'' together
+    (one interval search instead of three SciPy calls). Values are the spline's own
+    (:meth:`Profile.z`), NaN outside its y range."""
+
+    def __init__(self, profile: Profile):
+        spline = profile._envelope  # the C² cubic z(y) of the profile (railti.model.profiles)
+        self.x = np.asarray(spline.x, dtype=float)
+        self.c = np.ascontiguousarray(spline.c, dtype=float)   # (4, n): t³, t², t, 1
+        self.lo, self.hi = float(self.x[0]), float(self.x[-1])
+
+    def __call__(self, y: np.ndarray, value: bool = True):
+        """(z, z', z'') at y (any shape) [m, -, 1/m]; (z', z'') only if not ``value``."""
+        y = np.asarray(y, dtype=float)
+        i = np.searchsorted(self.x, y, side="right") - 1
+        np.minimum(np.maximum(i, 0, out=i), self.c.shape[1] - 1, out=i)  # np.clip: slower
+        t = y - self.x[i]
+        c0, c1, c2, c3 = self.c[:, i]
+        z1 = (3.0 * c0 * t + 2.0 * c1) * t + c2
+        z2 = 6.0 * c0 * t + 2.0 * c1
+        out = (((c0 * t + c1) * t + c2) * t + c3, z1, z2) if value else (z1, z2)
+        outside = ~((y >= self.lo) & (y <= self.hi))
+        if np.any(outside):
+            out = tuple(np.where(outside, np.nan, v) for v in out)
+        return out
+
+
+_ENVELOPES: "weakref.WeakKeyDictionary[Profile, _Envelope]" = weakref.WeakKeyDictionary()
+
+
+def _envelope(profile: Profile) -> _Envelope:
+    """The cached :class:`_Envelope` of a profile (built once per profile object)."""
+    env = _ENVELOPES.get(profile)
+    if env is None:
+        env = _ENVELOPES[profile] = _Envelope(profile)
+    return env
+
+
 # -- contact locus -------------------------------------------------------------------------
 
-def _slice_points(track: Track, pose: Pose, y_w: np.ndarray, theta: np.ndarray):
-    """Wheel points (x, y, z) at slice y_w and angle θ from the lowest point (α = θ − π/2)."""
+def _slice_points(track: Track, pose: Pose, y_w: np.ndarray, theta: np.ndarray,
+                  radius: np.ndarray | None = None):
+    """Wheel points (x, y, z) at slice y_w and angle θ from the lowest point (α = θ − π/2);
+    ``radius`` (optional) the slices' radii r0 + z_w(y_w) if already known."""
     C = pose.rotation()
-    R = track.nominal_radius + track.wheel.z(y_w)
+    R = track.nominal_radius + _envelope(track.wheel)(y_w)[0] if radius is None else radius
     y_d = track.taping_line + y_w
     local = np.stack([R * np.sin(theta), y_d, -R * np.cos(theta)], axis=-1)
     centre = np.array([0.0, pose.lateral, pose.vertical])
     return local @ C.T + centre, R
 
 
-def contact_locus(track: Track, pose: Pose, y_w: np.ndarray) -> Locus:
-    """The contact locus of a left-type wheel for the slices y_w [m] (vertical taken as 0).
+def contact_locus(track: Track, pose: Pose, y_w: np.ndarray,
+                  theta0: np.ndarray | None = None) -> Locus:
+    """The contact locus of a left-type wheel for the slices y_w [m] (vertical taken as 0);
+    theta0 (optional, same shape): starting angles, e.g. interpolated from a sampled locus.
 
     For each slice, the angle θ from the lowest point that minimises the vertical gap
     G(θ) = p_z(θ) − N(p_y(θ)) makes G'(θ) = p_z' − N'(p_y) p_y' vanish, with
     p' = C·R(cosθ, 0, sinθ), p'' = C·R(−sinθ, 0, cosθ) and N the rail height. Solved by
-    Newton's method on G' (G'' = p_z'' − N'' p_y'² − N' p_y''), steps limited to 0.1 rad:
+    Newton's method on G' (G'' = p_z'' − N'' p_y'² − N' p_y''), steps limited to 0.1 rad,
+    all slices at once (arrays; a slice leaves the iteration after a step below 1e-9 rad,
+    which leaves an error of order 1e-18 rad by Newton's quadratic convergence):
     a yawed flange contact leads the axle by r tanγ tanψ, θ up to ~0.2 rad. Slices without a
     converged minimum (against a face too steep to carry contact) get a NaN gap: no contact.
     """
     y_w = np.asarray(y_w, dtype=float)
-    pose0 = replace(pose, vertical=0.0)
-    C = pose0.rotation()
-    Y_rail = track.rail_origin
-    theta = np.zeros_like(y_w)
+    C = pose.rotation()
+    rail = _envelope(track.rail)
+    # the wheel point at θ: y = C10 R sinθ + C11 y_d − C12 R cosθ + lateral − Y_rail
+    R = track.nominal_radius + _envelope(track.wheel)(y_w)[0]
+    y_lat = C[1, 1] * (track.taping_line + y_w) + pose.lateral - track.rail_origin
+    theta = np.zeros_like(y_w) if theta0 is None else np.array(theta0, dtype=float)
     converged = np.zeros(y_w.shape, dtype=bool)
-    active = np.arange(y_w.size)  # iterate only the slices still moving
+    # iterate only the slices still moving, from those whose starting point lies over the rail
+    # (the others would leave at the first step with a NaN rail slope)
+    start = C[1, 0] * R * np.sin(theta) - C[1, 2] * R * np.cos(theta) + y_lat
+    active = np.flatnonzero((start >= rail.lo) & (start <= rail.hi))
+    (c10, c12), (c20, c22) = C[1, [0, 2]], C[2, [0, 2]]
     for _ in range(30):
-        p, R = _slice_points(track, pose0, y_w[active], theta[active])
-        y = p[..., 1] - Y_rail
-        n1, n2 = -track.rail.z(y, 1), -track.rail.z(y, 2)  # N', N''
-        c, s = np.cos(theta[active]), np.sin(theta[active])
-        dz, dy = R * (C[2, 0] * c + C[2, 2] * s), R * (C[1, 0] * c + C[1, 2] * s)
-        ddz, ddy = R * (-C[2, 0] * s + C[2, 2] * c), R * (-C[1, 0] * s + C[1, 2] * c)
+        Ra, th = R[active], theta[active]
+        Rc, Rs = Ra * np.cos(th), Ra * np.sin(th)
+        z1, z2 = rail(c10 * Rs - c12 * Rc + y_lat[active], value=False)
+        n1, n2 = -z1, -z2  # N', N''
+        dz, dy = c20 * Rc + c22 * Rs, c10 * Rc + c12 * Rs
+        ddz, ddy = c22 * Rc - c20 * Rs, c12 * Rc - c10 * Rs
         g1 = dz - n1 * dy
         g2 = ddz - n2 * dy * dy - n1 * ddy
         ok = np.isfinite(g1) & np.isfinite(g2)  # NaN: the slice is off the rail
         newton = -g1 / np.where(g2 > 0, g2, 1.0)
         # where G'' <= 0 (not yet near a minimum) the fixed-point step of tanθ = ...
-        fixed = np.arctan2(-(C[2, 0] - n1 * C[1, 0]), C[2, 2] - n1 * C[1, 2]) - theta[active]
-        step = np.clip(np.where(g2 > 0, newton, fixed), -0.1, 0.1)
-        small = ok & (g2 > 0) & (np.abs(step) < 1e-12)
-        theta[active] = np.where(ok, theta[active] + step, theta[active])
+        fixed = np.arctan2(-(c20 - n1 * c10), c22 - n1 * c12) - th
+        step = np.minimum(np.maximum(np.where(g2 > 0, newton, fixed), -0.1), 0.1)
+        small = ok & (g2 > 0) & (np.abs(step) < 1e-9)
+        theta[active] = np.where(ok, th + step, th)
         converged[active[small]] = True
         active = active[ok & ~small]
         if active.size == 0:
             break
-    p, R = _slice_points(track, pose0, y_w, theta)
-    y_r = p[..., 1] - Y_rail
-    gap = np.where(converged, p[..., 2] + track.rail.z(y_r), np.nan)
+    p, _R = _slice_points(track, replace(pose, vertical=0.0), y_w, theta, R)
+    y_r = p[..., 1] - track.rail_origin
+    gap = np.where(converged, p[..., 2] + rail(y_r)[0], np.nan)
     return Locus(y_w=y_w, gap=gap, x=p[..., 0], y=p[..., 1], y_r=y_r, theta=theta)
 
 
@@ -238,7 +292,8 @@ def search_contacts(track: Track, pose: Pose, step: float = 5.0e-5,
 
     The locus is sampled every ``step`` over the wheel profile (kept on the patches for the
     interval and reference-point steps); each minimum is refined by two parabolic fits, the
-    second on a 1 µm stencil (location to ~1e-9 m).
+    second on a 1 µm stencil (location to ~1e-9 m); the stencils of all minima, and then
+    their refined points, are solved in one locus call each.
     """
     lo, hi = track.wheel.y_range
     y_w = np.arange(lo + step, hi - step, step)
@@ -248,17 +303,18 @@ def search_contacts(track: Track, pose: Pose, step: float = 5.0e-5,
         raise InputError("no wheel slice lies above the rail: check lateral position and gauge")
     interior = (g[1:-1] <= g[:-2]) & (g[1:-1] < g[2:])
     minima = np.flatnonzero(interior) + 1
-    g_min = float(np.min(g))
+    minima = minima[g[minima] <= float(np.min(g)) + window]
+    if minima.size == 0:
+        return []
+    y = np.array([_parabola_min(y_w[k], step, g[k - 1], g[k], g[k + 1]) for k in minima])
+    stencil = (y[:, None] + np.array([-1e-6, 0.0, 1e-6])).ravel()
+    gs = contact_locus(track, pose, stencil, np.interp(stencil, y_w, locus.theta)
+                       ).gap.reshape(-1, 3)
+    y = np.array([_parabola_min(yk, 1e-6, *gk) if np.all(np.isfinite(gk)) else yk
+                  for yk, gk in zip(y, gs)])
     patches = []
-    for k in minima:
-        if g[k] > g_min + window:
-            continue
-        y = _parabola_min(y_w[k], step, g[k - 1], g[k], g[k + 1])
-        stencil = np.array([y - 1e-6, y, y + 1e-6])
-        gs = contact_locus(track, pose, stencil).gap
-        if np.all(np.isfinite(gs)):
-            y = _parabola_min(y, 1e-6, *gs)
-        patch = _patch_at(track, pose, float(y))
+    refined = contact_locus(track, pose, y, np.interp(y, y_w, locus.theta))
+    for patch in _patches_from_locus(track, refined):
         if not (np.isfinite(patch.gap0) and patch.A > 0):
             continue  # a minimum at the edge of the usable locus (next to a cut face)
         patch.locus = locus
@@ -274,19 +330,26 @@ def _parabola_min(y: float, h: float, g0: float, g1: float, g2: float) -> float:
     return y + 0.5 * h * (g0 - g2) / curv
 
 
+def _patches_from_locus(track: Track, loc: Locus) -> list[Patch]:
+    """One :class:`Patch` per slice of ``loc``: its contact point on the locus, contact angle
+    from the rail slope there, rolling radius, curvatures A, B and gap0 (vertical = 0)."""
+    z_r, z1_r, z2_r = _envelope(track.rail)(loc.y_r)
+    z_w, z1_w, z2_w = _envelope(track.wheel)(loc.y_w)
+    gamma = np.arctan(-z1_r)
+    R = track.nominal_radius + z_w
+    kr = z2_r / (1.0 + z1_r * z1_r) ** 1.5
+    kw = z2_w / (1.0 + z1_w * z1_w) ** 1.5
+    A, B = 0.5 * np.cos(gamma) / R, 0.5 * (kr - kw)
+    return [Patch(y_wheel=float(loc.y_w[k]), y_rail=float(loc.y_r[k]),
+                  point=np.array([loc.x[k], loc.y[k], -z_r[k]]),
+                  contact_angle=float(gamma[k]), rolling_radius=float(R[k]),
+                  A=float(A[k]), B=float(B[k]), gap0=float(loc.gap[k]),
+                  theta=float(loc.theta[k])) for k in range(loc.y_w.size)]
+
+
 def _patch_at(track: Track, pose: Pose, y_w: float) -> Patch:
-    loc = contact_locus(track, pose, np.array([y_w]))
-    y_r = float(loc.y_r[0])
-    rail_slope = float(track.rail.z(y_r, 1))
-    gamma = math.atan(-rail_slope)
-    R = track.nominal_radius + float(track.wheel.z(y_w))
-    kr = float(track.rail.curvature(y_r))
-    kw = float(track.wheel.curvature(y_w))
-    return Patch(y_wheel=y_w, y_rail=y_r,
-                 point=np.array([loc.x[0], loc.y[0], -float(track.rail.z(y_r))]),
-                 contact_angle=gamma, rolling_radius=R,
-                 A=0.5 * math.cos(gamma) / R, B=0.5 * (kr - kw), gap0=float(loc.gap[0]),
-                 theta=float(loc.theta[0]))
+    """The :class:`Patch` of the locus point of wheel slice y_w [m] (vertical = 0)."""
+    return _patches_from_locus(track, contact_locus(track, pose, np.array([y_w])))[0]
 
 
 def penetrated_interval(patch: Patch, vertical: float) -> tuple[float, float]:
@@ -320,14 +383,17 @@ def penetrated_interval(patch: Patch, vertical: float) -> tuple[float, float]:
 def hertz_stiffness(p: Patch, material: ContactMaterial) -> float:
     """K [N/m^1.5] of the patch's Hertz contact, N = K δ^(3/2) (δ the normal approach).
 
-    For fixed curvatures A, B the Hertz ellipse keeps its shape, so one solution at a reference
-    approach gives K for all. A non-Hertzian patch (B <= 0, conformal: a flange root) gets the
-    stiffness of a slender ellipse B = A/10, used only to share the load between patches and
-    to place the wheel vertically before the exact normal problem."""
+    For fixed curvatures A, B the Hertz ellipse keeps its shape, so its solution at 1 N gives
+    K for all (and is kept on the patch, ``hertz_unit``, for the Hertz solver). A non-Hertzian
+    patch (B <= 0, conformal: a flange root) gets the stiffness of a slender ellipse B = A/10,
+    used only to share the load between patches and to place the wheel vertically before the
+    exact normal problem."""
     if p.stiffness is None:  # computed once per patch (copies made by replace() keep it)
-        B = p.B if (p.A > 0 and p.B > 0) else 0.1 * p.A
-        ref = 1e-5
-        p.stiffness = hertz.solve_approach(p.A, B, ref, material).normal_force / ref ** 1.5
+        hertzian = p.A > 0 and p.B > 0
+        unit = hertz.solve_force(p.A, p.B if hertzian else 0.1 * p.A, 1.0, material)
+        p.stiffness = unit.approach ** -1.5  # N = (δ/δ1)^(3/2) with δ1 the approach at 1 N
+        if hertzian:
+            p.hertz_unit = (unit.a, unit.b, unit.approach)
     return p.stiffness
 
 
@@ -337,24 +403,38 @@ def solve_vertical(patches: list[Patch], load: float, material: ContactMaterial,
 
     The vertical force of the patches is Σ N cosγ plus ``tangential_vertical``, the vertical
     share Σ F_s sinγ of their lateral tangential forces (from a previous tangential solution),
-    with N = K (depth cosγ)^(3/2) per patch (:func:`hertz_stiffness`)."""
+    with N = K (depth cosγ)^(3/2) per patch (:func:`hertz_stiffness`). Newton's method on the
+    depth u = −(min(gap0) + vertical) with the analytic stiffness dF/du = 1.5 Σ K cos^2.5 √d,
+    started from the deepest patch alone (an upper bound of u: the force is convex in u, so
+    the iterates decrease monotonically), to 1e-15 m."""
     if not load > 0:
         raise InputError(f"vertical_force must be > 0 N, got {load!r}")
-    gap0 = np.array([p.gap0 for p in patches])
-    cos = np.cos([p.contact_angle for p in patches])
-    K = np.array([hertz_stiffness(p, material) for p in patches])
-
-    def residual(vertical: float) -> float:
-        depth = np.clip(-(gap0 + vertical), 0.0, None)
-        return float(np.sum(K * (depth * cos) ** 1.5 * cos)) + tangential_vertical - load
-
-    top = -float(np.min(gap0))
-    low = top - 1e-4
-    while residual(low) < 0.0:
-        low -= 1e-4
-        if low < top - 0.02:
-            raise SolverError(f"vertical load {load:g} N needs more than 20 mm penetration")
-    return optimize.brentq(residual, low, top, xtol=1e-14, rtol=1e-14)
+    target = load - tangential_vertical
+    if not target > 0:
+        raise SolverError(f"the tangential forces carry {tangential_vertical:g} N of the "
+                          f"{load:g} N vertical load: no normal load left")
+    top = -min(p.gap0 for p in patches)
+    terms = [(top + p.gap0, hertz_stiffness(p, material) * math.cos(p.contact_angle) ** 2.5)
+             for p in patches]  # (depth offset: d = u − offset, K cos^2.5)
+    deepest = max(k for off, k in terms if off == 0.0)
+    u = (target / deepest) ** (2.0 / 3.0)
+    for _ in range(60):
+        force = slope = 0.0
+        for off, k in terms:
+            d = u - off
+            if d > 0.0:
+                root = math.sqrt(d)
+                force += k * d * root
+                slope += 1.5 * k * root
+        step = (force - target) / slope
+        u -= step
+        if abs(step) <= 1e-15 + 1e-13 * u:
+            break
+    else:
+        raise SolverError(f"vertical position for {load:g} N did not converge (Newton)")
+    if u > 0.02:
+        raise SolverError(f"vertical load {load:g} N needs more than 20 mm penetration")
+    return top - u
 
 
 def combine(track: Track, pose: Pose, patches: list[Patch], vertical: float,
@@ -376,10 +456,15 @@ def combine(track: Track, pose: Pose, patches: list[Patch], vertical: float,
             merged[-1] = keep
         else:
             merged.append(p)
-    for p in merged:
+    if not merged:
+        return merged
+    refs = [reference_point(track, p, vertical) for p in merged]
+    y_ref = np.array([y for y, _angle in refs])
+    # the reference slices' locus points, Newton started from the sampled locus
+    theta0 = np.array([np.interp(y, p.locus.y_w, p.locus.theta) for p, y in zip(merged, y_ref)])
+    points = _patches_from_locus(track, contact_locus(track, pose, y_ref, theta0))
+    for p, ref, (_y, angle) in zip(merged, points, refs):
         p.penetration = -(p.gap0 + vertical)
-        y_ref, angle = reference_point(track, p, vertical)
-        ref = _patch_at(track, pose, y_ref)
         p.y_wheel, p.y_rail, p.point, p.theta = ref.y_wheel, ref.y_rail, ref.point, ref.theta
         p.contact_angle, p.rolling_radius = angle, ref.rolling_radius
     return merged
@@ -428,13 +513,21 @@ def wheelset_velocities(track: Track, pose: Pose, motion: Motion) -> tuple[np.nd
 
 def patch_creepage(track: Track, pose: Pose, motion: Motion, patch: Patch) -> None:
     """Rigid creepages (ξ, η, φ) and rolling speed at the patch's contact point (Eq. 23–27)."""
+    patch_creepages(track, pose, motion, [patch])
+
+
+def patch_creepages(track: Track, pose: Pose, motion: Motion, patches: list[Patch]) -> None:
+    """:func:`patch_creepage` for several patches of one wheel, in one array evaluation."""
+    if not patches:
+        return
     velocity, omega = wheelset_velocities(track, pose, motion)
-    point, _ = _slice_points(track, pose, np.array([patch.y_wheel]),
-                             np.array([patch.theta]))
-    t_x, t_y, n = patch.frame
-    creep, speed = rigid_creepage(point[0], np.array([0.0, pose.lateral, pose.vertical]),
-                                  velocity, omega, t_x, t_y, n)
-    patch.creepage, patch.speed = creep, float(speed)
+    points, _ = _slice_points(track, pose, np.array([p.y_wheel for p in patches]),
+                              np.array([p.theta for p in patches]))
+    frames = np.array([p.frame for p in patches])  # (n, 3 rows, 3)
+    creep, speed = rigid_creepage(points, np.array([0.0, pose.lateral, pose.vertical]),
+                                  velocity, omega, frames[:, 0], frames[:, 1], frames[:, 2])
+    for p, c, v in zip(patches, creep, speed):
+        p.creepage, p.speed = c, float(v)
 
 
 # -- gap grids (kernel rows) ----------------------------------------------------------------

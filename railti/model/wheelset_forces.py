@@ -22,7 +22,7 @@ from railti.model.contact.grid import Grid
 from railti.model.materials import ContactMaterial
 from railti.model.surfaces import RailSurface, WheelSurface, kernel_tables
 from railti.model.wheel_rail import (Motion, Patch, Pose, Track, combine, hertz_stiffness,
-                                     kernel_row, patch_creepage, search_contacts,
+                                     kernel_row, patch_creepages, search_contacts,
                                      solve_vertical, wheelset_velocities)
 
 NORMAL_METHODS = ("hertz", "exact")
@@ -129,8 +129,7 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
             st["patches"] = combine(track, st["pose"], fresh, st["vertical"],
                                     settings.combine_distance if exact else 0.0)
             here = replace(st["pose"], vertical=st["vertical"])
-            for p in st["patches"]:
-                patch_creepage(track, here, st["motion"], p)
+            patch_creepages(track, here, st["motion"], st["patches"])
             targets = _normal_targets(st["patches"], material, vertical_force,
                                       st["tangential_vertical"])
             jobs += [(here, st["motion"], p, N, side) for p, N in zip(st["patches"], targets)]
@@ -221,15 +220,21 @@ def _normal_targets(patches, material, vertical_force, tangential_vertical):
 
 def _hertz(p: Patch, material: ContactMaterial, target: float | None) -> None:
     """Equivalent Hertz ellipse of a patch: its normal force ``target`` [N], or (None) the
-    force of its rigid overlap."""
+    force of its rigid overlap. The ellipse of fixed curvatures scales as a, b ∝ N^(1/3),
+    δ ∝ N^(2/3): one solution at 1 N per patch (kept on the patch) gives all."""
     if not (p.A > 0 and p.B > 0):
         raise InputError(f"patch at wheel y = {p.y_wheel * 1e3:.2f} mm is not Hertzian "
                          f"(B = {p.B:.3g} 1/m); use contact.normal = \"exact\"")
-    if target is None:
-        sol = hertz.solve_approach(p.A, p.B, p.penetration * math.cos(p.contact_angle), material)
-    else:
-        sol = hertz.solve_force(p.A, p.B, target, material)
-    p.normal_force, p.a, p.b, p.pmax = sol.normal_force, sol.a, sol.b, sol.p0
+    if p.hertz_unit is None:
+        unit = hertz.solve_force(p.A, p.B, 1.0, material)
+        p.hertz_unit = (unit.a, unit.b, unit.approach)
+    a1, b1, d1 = p.hertz_unit
+    N = (p.penetration * math.cos(p.contact_angle) / d1) ** 1.5 if target is None else target
+    if not N > 0:
+        raise InputError(f"Hertz: the normal force must be > 0 N, got {N!r}")
+    scale = N ** (1.0 / 3.0)
+    p.normal_force, p.a, p.b = float(N), a1 * scale, b1 * scale
+    p.pmax = 3.0 * p.normal_force / (2.0 * math.pi * p.a * p.b)
 
 
 def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactSettings) -> None:
