@@ -227,3 +227,36 @@ def test_kalker_c11_convergence_slope():
     slope = np.polyfit(np.log(1.0 / np.asarray(sizes)), np.log(np.abs(errors)), 1)[0]
     assert 0.8 < slope < 1.6
     assert abs(errors[-1]) < 0.01
+
+
+@pytest.mark.parametrize("problem", ["steady", "transient"])
+def test_solve_on_the_contact_window_equals_the_full_grid(problem, monkeypatch):
+    # TANG solves on the bounding box of the contact area (plus a margin) when it is small
+    # against the grid: tractions vanish outside the contact, so the restricted operator is
+    # the same and only the preconditioner differs. On a grid of ±2.5 semi-axes (contact box
+    # ~17 % of the grid) the windowed and full-grid solutions (both to the default tolerance
+    # 1e-8 on the slip) agree to 1e-6 of μ p_max, in partial slip.
+    from railti.model.contact import tang
+
+    hz = hertz.solve_force(1.0, 1.0, 1.0e4, STEEL)
+    grid = Grid.hertzian(hz.a, hz.b, 40, 40, 2.5)
+    normal = solve_normal(grid, grid.quadratic_gap(1.0, 1.0), STEEL, force=1.0e4)
+    window = tang._Window.around(grid, normal.contact)
+    assert window.grid.size < 0.3 * grid.size
+
+    def solve():
+        if problem == "steady":
+            return solve_steady(normal, STEEL, 0.3, (5e-4, 0.0, 0.0))
+        # two steps of 0.4 mm from rest at ξ = 3e-3: the leading part adheres, the rest slips
+        first = solve_transient(normal, STEEL, 0.3, (3e-3, 0.0, 0.0), dt=4e-4, speed=1.0)
+        return solve_transient(normal, STEEL, 0.3, (3e-3, 0.0, 0.0), dt=4e-4, speed=1.0,
+                               previous=first)
+
+    windowed = solve()
+    monkeypatch.setattr(tang, "_WINDOW_SHARE", 0.0)  # every box is "too large": full grid
+    full = solve()
+    scale = 0.3 * normal.pmax
+    assert 0 < windowed.n_adhesion < normal.n_contact
+    np.testing.assert_array_equal(windowed.adhesion, full.adhesion)
+    np.testing.assert_allclose(windowed.px, full.px, atol=1e-6 * scale)
+    np.testing.assert_allclose(windowed.py, full.py, atol=1e-6 * scale)

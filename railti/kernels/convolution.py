@@ -98,7 +98,8 @@ class FFTConvolution:
         return name in self._spectra
 
     def spectrum(self, p: np.ndarray) -> np.ndarray:
-        """Forward FFT of the zero-padded (nx, ny) array p."""
+        """Forward FFT of the zero-padded (nx, ny) array p, or of each (nx, ny) slice of a
+        stack (..., nx, ny) in one call."""
         return sfft.rfft2(p, s=self.fshape, workers=self.workers)
 
     def apply_spectrum(self, name: str, P: np.ndarray) -> np.ndarray:
@@ -136,6 +137,10 @@ class FFTConvolution:
         frequency by frequency on the zero-padded grid (the periodic fold of :meth:`solve`
         needs about twice the iterations here); ``floor`` × the largest diagonal entry is added
         to the diagonal to keep it positive definite."""
+        z = self.solve_block(names, np.stack([ux, uy]), floor)
+        return z[0], z[1]
+
+    def _block_inverse(self, names: tuple[str, str, str], floor: float):
         key = (names, floor)
         inv = self._inverse.get(key)
         if inv is None:
@@ -145,13 +150,25 @@ class FFTConvolution:
             det = a * c - b * b
             inv = (c / det, -b / det, a / det)
             self._inverse[key] = inv
-        UX, UY = self.spectrum(ux), self.spectrum(uy)
-        ia, ib, ic = inv
-        return self._back(ia * UX + ib * UY), self._back(ib * UX + ic * UY)
+        return inv
+
+    def solve_block(self, names: tuple[str, str, str], u: np.ndarray,
+                    floor: float = 1e-4) -> np.ndarray:
+        """:meth:`solve_pair` on a stacked (2, nx, ny) array, one batched FFT each way."""
+        ia, ib, ic = self._block_inverse(names, floor)
+        U = self.spectrum(u)
+        return self._back(np.stack([ia * U[0] + ib * U[1], ib * U[0] + ic * U[1]]))
+
+    def apply_block(self, names: tuple[str, str, str], p: np.ndarray) -> np.ndarray:
+        """[[C_a, C_b], [C_b, C_c]] applied to a stacked (2, nx, ny) array p, one batched FFT
+        each way; returns (2, nx, ny)."""
+        a, b, c = (self._spectra[n] for n in names)
+        P = self.spectrum(p)
+        return self._back(np.stack([a * P[0] + b * P[1], b * P[0] + c * P[1]]))
 
     def _back(self, S: np.ndarray) -> np.ndarray:
-        """Inverse FFT of a padded spectrum, cropped to the grid."""
-        return sfft.irfft2(S, s=self.fshape, workers=self.workers)[:self.nx, :self.ny]
+        """Inverse FFT of a padded spectrum (or a stack of them), cropped to the grid."""
+        return sfft.irfft2(S, s=self.fshape, workers=self.workers)[..., :self.nx, :self.ny]
 
     def apply(self, name: str, p: np.ndarray) -> np.ndarray:
         """C_name * p for an (nx, ny) array p."""

@@ -16,6 +16,9 @@ from railti.model.contact.grid import Grid
 from railti.model.materials import ContactMaterial
 
 
+_TT = ("xx", "xy", "yy")  # the symmetric 2 × 2 block of A_tt
+
+
 class HalfSpace:
     """Influence operator of one grid and material (kernel spectra computed once)."""
 
@@ -43,13 +46,21 @@ class HalfSpace:
 
     def tangential(self, px: np.ndarray, py: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(u_x, u_y) = A_tt (p_x, p_y) [m]."""
-        c = self._conv
-        PX, PY = c.spectrum(px), c.spectrum(py)
-        return c.apply_sum([("xx", PX), ("xy", PY)]), c.apply_sum([("xy", PX), ("yy", PY)])
+        u = self.tangential_stacked(np.stack([px, py]))
+        return u[0], u[1]
+
+    def tangential_stacked(self, p: np.ndarray) -> np.ndarray:
+        """u = A_tt p [m] for stacked tractions p = (p_x, p_y), shape (2, nx, ny)."""
+        return self._conv.apply_block(_TT, p)
 
     def tangential_preconditioner(self, rx: np.ndarray, ry: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """≈ A_tt⁻¹ (r_x, r_y) by the inverse of the 2 × 2 circulant spectra per frequency."""
-        return self._conv.solve_pair(("xx", "xy", "yy"), rx, ry)
+        z = self.tangential_preconditioner_stacked(np.stack([rx, ry]))
+        return z[0], z[1]
+
+    def tangential_preconditioner_stacked(self, r: np.ndarray) -> np.ndarray:
+        """:meth:`tangential_preconditioner` on stacked (2, nx, ny) arrays."""
+        return self._conv.solve_block(_TT, r)
 
     def tangential_from_normal(self, pn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(u_x, u_y) = A_tn p_n [m]; zero for quasi-identical materials (K = 0)."""
@@ -66,7 +77,14 @@ class HalfSpace:
         return -c.apply_sum([("xn", c.spectrum(px)), ("yn", c.spectrum(py))])
 
 
-@lru_cache(maxsize=16)
 def halfspace(grid: Grid, material: ContactMaterial, shift: tuple[float, float] = (0.0, 0.0)) -> HalfSpace:
-    """A cached :class:`HalfSpace` (grids and materials are frozen, hence hashable)."""
-    return HalfSpace(grid, material, (float(shift[0]), float(shift[1])))
+    """A cached :class:`HalfSpace`. The influence depends on the element size and count, not
+    on where the grid lies: grids of one shape share one entry (the operator's ``grid`` then
+    has its corner at the origin)."""
+    return _cached(Grid(0.0, 0.0, grid.dx, grid.dy, grid.nx, grid.ny), material,
+                   (float(shift[0]), float(shift[1])))
+
+
+@lru_cache(maxsize=32)
+def _cached(grid: Grid, material: ContactMaterial, shift: tuple[float, float]) -> HalfSpace:
+    return HalfSpace(grid, material, shift)

@@ -3,12 +3,17 @@
 A lean replacement of :func:`scipy.sparse.linalg.gmres` for long vectors and few iterations:
 the Arnoldi basis is a (restart+1) × n array, orthogonalised by classical Gram–Schmidt, once
 more where the norm drops by cancellation (Kahan's "twice is enough"; BLAS matrix–vector
-products instead of a Python loop over the basis), and the small least-squares problem is solved with NumPy at each check.
+products instead of a Python loop over the basis); the Hessenberg matrix is reduced by Givens
+rotations as it grows, so the residual norm of each iterate is known without a least-squares
+solve, and the small triangular system is solved once per cycle.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from scipy.linalg import solve_triangular
 
 
 def gmres(matvec, b: np.ndarray, precond=None, *, rtol: float = 1e-8, restart: int = 40,
@@ -28,17 +33,17 @@ def gmres(matvec, b: np.ndarray, precond=None, *, rtol: float = 1e-8, restart: i
     count = 0
     r = b - matvec(x) if x0 is not None else b.copy()
     count += x0 is not None
+    m = min(restart, n)
+    V = np.empty((m + 1, n))
+    Z = np.empty((m, n))
     for _ in range(max_restarts):
         beta = float(np.linalg.norm(r))
         if beta <= rtol * bnorm:
             break
-        m = min(restart, n)
-        V = np.empty((m + 1, n))
-        Z = np.empty((m, n))
-        H = np.zeros((m + 1, m))
+        R = np.zeros((m, m))  # the rotated (upper triangular) Hessenberg matrix
+        cs, sn = [0.0] * m, [0.0] * m
+        rhs = [beta] + [0.0] * m  # Qᵀ β e1
         V[0] = r / beta
-        e1 = np.zeros(m + 1)
-        e1[0] = beta
         k_done = 0
         for k in range(m):
             Z[k] = precond(V[k])
@@ -53,14 +58,23 @@ def gmres(matvec, b: np.ndarray, precond=None, *, rtol: float = 1e-8, restart: i
                 w -= h2 @ V[:k + 1]
                 h += h2
                 after = float(np.linalg.norm(w))
-            H[:k + 1, k] = h
-            H[k + 1, k] = after
+            col = h.tolist() + [after]
+            for i in range(k):
+                col[i], col[i + 1] = cs[i] * col[i] + sn[i] * col[i + 1], \
+                    -sn[i] * col[i] + cs[i] * col[i + 1]
+            rho = math.hypot(col[k], after)
+            if rho == 0.0:
+                break  # J Z[k] lies in the earlier basis: singular direction, keep x so far
+            cs[k], sn[k] = col[k] / rho, after / rho
+            col[k] = rho
+            rhs[k + 1] = -sn[k] * rhs[k]
+            rhs[k] = cs[k] * rhs[k]
+            R[:k + 1, k] = col[:k + 1]
             k_done = k + 1
-            y, *_ = np.linalg.lstsq(H[:k + 2, :k + 1], e1[:k + 2], rcond=None)
-            res = float(np.linalg.norm(H[:k + 2, :k + 1] @ y - e1[:k + 2]))
-            if H[k + 1, k] <= 1e-300 or res <= rtol * bnorm:
+            if after <= 1e-300 or abs(rhs[k + 1]) <= rtol * bnorm:
                 break
-            V[k + 1] = w / H[k + 1, k]
+            V[k + 1] = w / after
+        y = solve_triangular(R[:k_done, :k_done], np.asarray(rhs[:k_done]), check_finite=False)
         x += y @ Z[:k_done]
         r = b - matvec(x)
         count += 1

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import optimize
@@ -132,8 +133,68 @@ def _result(normal, px, py, Sx, Sy, adh, outer, inner, residual, *, speed=None, 
         linear_iterations=inner, residual=residual, creepage=creepage, shift=shift)
 
 
+# -- the window of a solve --------------------------------------------------------------------
+
+# the problem is cut to the bounding box of the contact area when that box holds at most this
+# share of the grid (FFTs of a quarter of the size; a smaller gain does not pay for the
+# operators of a new window shape)
+_WINDOW_SHARE = 0.6
+_MARGIN = 0.1  # the box widened by this share of its size each side (and >= 1 element)
+
+
+@dataclass(frozen=True)
+class _Window:
+    """Rows si and columns sj of the grid that hold the problem, and their sub-grid."""
+
+    si: slice
+    sj: slice
+    grid: Grid
+
+    @classmethod
+    def around(cls, grid: Grid, mask: np.ndarray) -> "_Window":
+        rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+        if rows.size == 0 or (rows[-1] - rows[0] + 1) * (cols[-1] - cols[0] + 1) > _WINDOW_SHARE * grid.size:
+            return cls(slice(0, grid.nx), slice(0, grid.ny), grid)
+        mi = max(int(_MARGIN * (rows[-1] - rows[0] + 1)), 1)
+        mj = max(int(_MARGIN * (cols[-1] - cols[0] + 1)), 1)
+        si = slice(max(int(rows[0]) - mi, 0), min(int(rows[-1]) + 1 + mi, grid.nx))
+        sj = slice(max(int(cols[0]) - mj, 0), min(int(cols[-1]) + 1 + mj, grid.ny))
+        sub = Grid(grid.x0 + si.start * grid.dx, grid.y0 + sj.start * grid.dy, grid.dx, grid.dy,
+                   si.stop - si.start, sj.stop - sj.start)
+        return cls(si, sj, sub)
+
+    def cut(self, a: np.ndarray) -> np.ndarray:
+        """The window of a field (..., nx, ny)."""
+        return a[..., self.si, self.sj]
+
+    def embed(self, a: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+        """A window field (..., wx, wy) back on the grid, zero outside."""
+        out = np.zeros(a.shape[:-2] + shape, dtype=a.dtype)
+        out[..., self.si, self.sj] = a
+        return out
+
+    def state(self, previous):
+        """(p, slip) of a previous TangentialSolution cut to the window (warm start), or None."""
+        if previous is None:
+            return None
+        return self.cut(np.stack([previous.px, previous.py])), self.cut(previous.slip)
+
+
+def _solve(normal: NormalSolution, window: _Window, friction, apply, W, diag, precond, initial, tol):
+    """The active-set solve on the window; returns (px, py, Sx, Sy, adhesion, outer, inner,
+    residual) on the full grid."""
+    prob = Problem(window.cut(normal.contact), window.cut(normal.pressure), friction, apply,
+                   W, diag, precond)
+    p, S, adh, outer, inner, res = solve_active_set(prob, window.state(initial), tol)
+    shape = normal.grid.shape
+    p, S = window.embed(p, shape), window.embed(S, shape)
+    return p[0], p[1], S[0], S[1], window.embed(adh, shape), outer, inner, res
+
+
+@lru_cache(maxsize=32)
 def _steady_operator(grid: Grid, material: ContactMaterial, dq: float):
-    """L = A − B(dq) as an FFT convolution with the difference kernels."""
+    """L = A − B(dq) as an FFT convolution with the difference kernels, on stacked arrays
+    (grids of one shape share one entry: pass it with its corner at the origin)."""
     from railti.kernels.convolution import FFTConvolution
 
     A = halfspace(grid, material)
@@ -142,20 +203,18 @@ def _steady_operator(grid: Grid, material: ContactMaterial, dq: float):
     diff = {c: A.kernels[c] - B.kernels[c] for c in A.kernels if c in ("xn", "yn")}
     coupling = FFTConvolution(diff, grid.shape) if diff else None
 
-    def apply(px, py):
-        PX, PY = conv.spectrum(px), conv.spectrum(py)
-        return conv.apply_sum([("xx", PX), ("xy", PY)]), conv.apply_sum([("xy", PX), ("yy", PY)])
+    def apply(p):
+        return conv.apply_block(("xx", "xy", "yy"), p)
 
     def from_normal(pn):
         if coupling is None:
-            return 0.0, 0.0
+            return np.zeros((2,) + grid.shape)
         P = coupling.spectrum(pn)
-        return coupling.apply_spectrum("xn", P), coupling.apply_spectrum("yn", P)
+        return np.stack([coupling.apply_spectrum("xn", P), coupling.apply_spectrum("yn", P)])
 
-    def precond(rx, ry, adh):
+    def precond(r, adh):
         # L = A − B ≈ A D with D the backward difference along x: L⁻¹ ≈ D⁻¹ A⁻¹
-        zx, zy = A.tangential_preconditioner(rx, ry)
-        return strip_sum_from_leading_edge(zx, adh), strip_sum_from_leading_edge(zy, adh)
+        return strip_sum_from_leading_edge(A.tangential_preconditioner_stacked(r), adh)
 
     diff_xx, diff_yy = (A.kernels[c] - B.kernels[c] for c in ("xx", "yy"))
     return apply, from_normal, _centre(diff_xx, diff_yy, grid), precond
@@ -163,8 +222,8 @@ def _steady_operator(grid: Grid, material: ContactMaterial, dq: float):
 
 def _masked_preconditioner(space):
     """≈ A_tt⁻¹ on the adhesion area (the operator of shift and transient problems is A)."""
-    def precond(rx, ry, adh):
-        return space.tangential_preconditioner(rx, ry)
+    def precond(r, adh):
+        return space.tangential_preconditioner_stacked(r)
     return precond
 
 
@@ -173,12 +232,13 @@ def _centre(kxx, kyy, grid: Grid) -> tuple[float, float]:
     return float(kxx[grid.nx - 1, grid.ny - 1]), float(kyy[grid.nx - 1, grid.ny - 1])
 
 
-def _rigid_slip(grid: Grid, creepage, spin_field=None):
-    """(ξ − φ y, η + φ x) per element [-]; spin_field (nx, ny) [1/m] overrides a uniform φ."""
+def _rigid_slip(grid: Grid, creepage, spin_field=None) -> np.ndarray:
+    """(ξ − φ y, η + φ x) per element [-], stacked (2, nx, ny); spin_field (nx, ny) [1/m]
+    overrides a uniform φ."""
     xi, eta, phi = creepage
     X, Y = grid.mesh()
     phi_f = phi if spin_field is None else grid.check_field("spin_field", spin_field)
-    return xi - phi_f * Y, eta + phi_f * X
+    return np.stack([xi - phi_f * Y, eta + phi_f * X])
 
 
 def _check_creepage(creepage):
@@ -191,6 +251,11 @@ def _check_creepage(creepage):
     return values
 
 
+def _origin(grid: Grid) -> Grid:
+    """The grid moved to the origin: the key of the operator caches (shape and element size)."""
+    return Grid(0.0, 0.0, grid.dx, grid.dy, grid.nx, grid.ny)
+
+
 def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage, *,
                  speed: float = 1.0, dq: float | None = None, spin_field=None, initial=None,
                  tol: float = 1e-8) -> TangentialSolution:
@@ -200,7 +265,8 @@ def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage
     rolling speed V [m/s] (only scales the frictional power); dq: rolling distance per step of
     the discretisation [m], default the element length dx as in CONTACT; spin_field: optional
     spin per element (nx, ny) [1/m] where the geometry makes it vary; initial: a previous
-    solution to start from (warm start).
+    solution to start from (warm start). The solve runs on the bounding box of the contact
+    area (tractions vanish outside it).
     """
     _check(normal, material)
     friction = Friction.of(mu)
@@ -209,11 +275,11 @@ def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage
     dq = grid.dx if dq is None else float(dq)
     if not (dq > 0 and speed > 0):
         raise InputError(f"TANG: dq and speed must be > 0, got dq={dq!r}, speed={speed!r}")
-    apply, from_normal, diag, precond = _steady_operator(grid, material, dq)
-    wx, wy = _rigid_slip(grid, creepage, spin_field)
-    tnx, tny = from_normal(normal.pressure)
-    prob = Problem(normal, friction, apply, (wx * dq + tnx, wy * dq + tny), diag, precond)
-    out = solve_active_set(prob, initial, tol)
+    window = _Window.around(grid, normal.contact)
+    apply, from_normal, diag, precond = _steady_operator(_origin(window.grid), material, dq)
+    W = window.cut(_rigid_slip(grid, creepage, spin_field)) * dq \
+        + from_normal(window.cut(normal.pressure))
+    out = _solve(normal, window, friction, apply, W, diag, precond, initial, tol)
     return _result(normal, *out, speed=speed, dq=dq, creepage=creepage)
 
 
@@ -233,16 +299,25 @@ def solve_shift(normal: NormalSolution, material: ContactMaterial, mu, shift, *,
         raise InputError(f"TANG: shift must be (wx, wy) in m, got {shift!r}") from None
     if not (math.isfinite(wx) and math.isfinite(wy)):
         raise InputError(f"TANG: shift must be finite, got {shift!r}")
-    space = halfspace(normal.grid, material)
-    Wx, Wy = np.full(normal.grid.shape, wx), np.full(normal.grid.shape, wy)
+    window = _window_with(normal, previous)
+    space = halfspace(window.grid, material)
+    W = np.stack([np.full(window.grid.shape, wx), np.full(window.grid.shape, wy)])
     if previous is not None:
-        ux, uy = space.tangential(previous.px, previous.py)
-        Wx, Wy = Wx - ux, Wy - uy
-    prob = Problem(normal, friction, space.tangential, (Wx, Wy),
-                    _centre(space.kernels["xx"], space.kernels["yy"], normal.grid),
-                    _masked_preconditioner(space))
-    out = solve_active_set(prob, initial or previous, tol)
+        W = W - space.tangential_stacked(window.cut(np.stack([previous.px, previous.py])))
+    out = _solve(normal, window, friction, space.tangential_stacked, W,
+                 _centre(space.kernels["xx"], space.kernels["yy"], window.grid),
+                 _masked_preconditioner(space), initial or previous, tol)
     return _result(normal, *out, shift=(wx, wy))
+
+
+def _window_with(normal: NormalSolution, previous) -> _Window:
+    """The window around the contact area and the support of the previous tractions."""
+    mask = normal.contact
+    if previous is not None:
+        if previous.px.shape != normal.grid.shape:
+            raise InputError("TANG: the previous state must lie on the same grid")
+        mask = mask | (previous.px != 0.0) | (previous.py != 0.0)
+    return _Window.around(normal.grid, mask)
 
 
 def solve_transient(normal: NormalSolution, material: ContactMaterial, mu, creepage, *, dt: float,
@@ -262,23 +337,21 @@ def solve_transient(normal: NormalSolution, material: ContactMaterial, mu, creep
     if not (dt > 0 and speed > 0):
         raise InputError(f"TANG: dt and speed must be > 0, got dt={dt!r}, speed={speed!r}")
     grid = normal.grid
+    if previous is not None and previous.grid != grid:
+        raise InputError("TANG: the previous state must lie on the same grid")
     dq = speed * dt
-    A = halfspace(grid, material)
-    wx, wy = _rigid_slip(grid, creepage, spin_field)
-    Wx, Wy = wx * dq, wy * dq
-    B = halfspace(grid, material, (dq, 0.0))
+    window = _window_with(normal, previous)
+    A = halfspace(window.grid, material)
+    B = halfspace(window.grid, material, (dq, 0.0))
+    W = window.cut(_rigid_slip(grid, creepage, spin_field)) * dq
     if previous is not None:
-        if previous.grid != grid:
-            raise InputError("TANG: the previous state must lie on the same grid")
-        bx, by = B.tangential(previous.px, previous.py)
-        Wx, Wy = Wx - bx, Wy - by
+        W = W - B.tangential_stacked(window.cut(np.stack([previous.px, previous.py])))
     if material.K != 0.0:  # pressure (unchanged over the step) acting on the tangential slip
-        ax, ay = A.tangential_from_normal(normal.pressure)
-        bx, by = B.tangential_from_normal(normal.pressure)
-        Wx, Wy = Wx + ax - bx, Wy + ay - by
-    prob = Problem(normal, friction, A.tangential, (Wx, Wy),
-                    _centre(A.kernels["xx"], A.kernels["yy"], grid), _masked_preconditioner(A))
-    out = solve_active_set(prob, previous, tol)
+        pn = window.cut(normal.pressure)
+        W = W + np.stack(A.tangential_from_normal(pn)) - np.stack(B.tangential_from_normal(pn))
+    out = _solve(normal, window, friction, A.tangential_stacked, W,
+                 _centre(A.kernels["xx"], A.kernels["yy"], window.grid),
+                 _masked_preconditioner(A), previous, tol)
     res = _result(normal, *out, creepage=creepage)
     if speed:
         power = -float(np.sum(res.px * res.sx + res.py * res.sy)) * grid.element_area / dt
