@@ -184,6 +184,7 @@ def test_cli_default_case_json(tmp_path, capsys):
     (patch,) = left["patches"]
     assert abs(patch["y_rail"] - CASES[13]["ref"]["y_rail"]) < 0.3e-3
     assert left["force_track"][2] == pytest.approx(1e4, rel=1e-4)
+    assert left["force_level"] == left["force_track"]  # no cant
     assert set(patch) >= {"y_rail", "y_wheel", "contact_angle", "rolling_radius", "creepage",
                           "normal_force", "fx", "fs", "mn", "pmax", "n_contact", "n_adhesion"}
 
@@ -313,3 +314,91 @@ def test_locus_warm_start_converges_to_the_same_points(track):
     warm = contact_locus(track, pose, y, cold.theta + 0.05 * np.sin(40 * y))
     np.testing.assert_allclose(warm.theta[ok], cold.theta[ok], atol=1e-12)
     np.testing.assert_allclose(warm.gap[ok], cold.gap[ok], atol=1e-14)
+
+
+# -- cant -------------------------------------------------------------------------------------
+
+CANT = math.asin(0.15 / 1.5)  # 150 mm over 1.5 m, the left rail raised
+
+
+def _uncanted_at(track, pose, motion, side, vertical):
+    """The uncanted solve at a prescribed vertical position (no load iteration)."""
+    return solve_wheel(track, MATERIAL, replace(pose, vertical=vertical), motion, side,
+                       ContactSettings())
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_cant_is_the_uncanted_problem_with_gravity_turned(track, side):
+    # The rails do not move in the (canted) track frame, so a canted wheel at track-frame
+    # position z carries the uncanted force F(z); its load along the true vertical is
+    # e_v·F(z) with e_v = (0, sin φ, cos φ). Two independent routes to the loaded position:
+    # the solver's own load iteration with cant, and brentq on e_v·F(z) = 10 kN over
+    # uncanted solves at prescribed z. They agree to 2 nm (the iteration stops at 1e-4 of the
+    # load: 1e-4 · (2/3) · 22 um overlap = 1.5 nm), and the forces there to 1e-4 relative
+    # (the load iteration places the wheel with the deepest points' contact angles and scales
+    # the normal forces to the reference points' angles, 4e-5 apart here; the prescribed
+    # position takes the normal forces from the overlap); the level-frame force is the track
+    # one rotated by φ.
+    from scipy.optimize import brentq
+
+    from railti.model.wheelset_forces import level_frame
+
+    pose, motion = Pose(0.002, 0.0, 0.0, 0.0), Motion(2.0)
+    canted = solve_wheel(track, MATERIAL, pose, motion, side, ContactSettings(),
+                         vertical_force=1e4, cant=CANT)
+    assert canted.force_level[2] == pytest.approx(1e4, rel=1e-4)
+    c, s = math.cos(CANT), math.sin(CANT)
+    f = canted.force_track
+    np.testing.assert_allclose(canted.force_level, [f[0], c * f[1] - s * f[2], s * f[1] + c * f[2]])
+
+    def gravity_load(z):
+        return level_frame(_uncanted_at(track, pose, motion, side, z).force_track, CANT)[2] - 1e4
+
+    z0 = canted.vertical
+    z_root = brentq(gravity_load, z0 - 2e-6, z0 + 2e-6, xtol=1e-13)
+    assert z_root == pytest.approx(z0, abs=2e-9)
+    np.testing.assert_allclose(_uncanted_at(track, pose, motion, side, z0).force_track,
+                               canted.force_track, rtol=1e-4, atol=0.05)
+    # and the cant matters: at the same load the uncanted wheel sits 60-70 nm higher (its
+    # normal force 1/cos φ smaller), far beyond the 2 nm agreement above
+    flat = solve_wheel(track, MATERIAL, pose, motion, side, ContactSettings(), vertical_force=1e4)
+    assert flat.vertical - z0 > 3e-8
+
+
+def test_cant_mirror_image(track):
+    # A left rail raised by φ under the left wheel is the mirror image of the right rail
+    # raised (cant −φ) under the right wheel of the mirrored wheelset: forces mirror (y → −y).
+    pose, motion = Pose(0.002, 0.0, 0.0, 0.001), Motion(2.0)
+    left = solve_wheel(track, MATERIAL, pose, motion, "left", ContactSettings(),
+                       vertical_force=1e4, cant=CANT)
+    right = solve_wheel(track, MATERIAL, pose.mirrored(), motion, "right", ContactSettings(),
+                        vertical_force=1e4, cant=-CANT)
+    np.testing.assert_allclose(right.force_track * [1, -1, 1], left.force_track, rtol=1e-9)
+    np.testing.assert_allclose(right.force_level * [1, -1, 1], left.force_level, rtol=1e-9)
+
+
+@pytest.mark.parametrize("track_table, message", [
+    ("cant = 0.4", "must lie within"),
+    ("cant = 0.1\ncant_angle = 0.05", "not both"),
+    ("cant_angle = 0.05\ncant_base = 1.5", "cant_base"),
+    ("cant_angle = -0.3", "cant_angle"),
+    ("cant = 0.1\ncant_base = 0.1", "cant_base"),
+    ('cant = "high"', "must be a number"),
+])
+def test_cant_input_errors(track_table, message):
+    from railti.errors import InputError
+    from railti.io.wheelset_case import parse_wheelset_text
+
+    with pytest.raises(InputError, match=message):
+        parse_wheelset_text(f"[track]\n{track_table}\n[[position]]\nvertical_force = 1e4\n")
+
+
+def test_cant_from_height_and_solver_bounds(track):
+    from railti.errors import InputError
+    from railti.io.wheelset_case import parse_wheelset_text
+
+    case = parse_wheelset_text("[track]\ncant = -0.15\n[[position]]\nvertical_force = 1e4\n")
+    assert case.cant_angle == pytest.approx(-CANT, rel=1e-15)
+    with pytest.raises(InputError, match="cant angle"):
+        solve_wheel(track, MATERIAL, Pose(), Motion(2.0), "left", ContactSettings(),
+                    vertical_force=1e4, cant=0.5)

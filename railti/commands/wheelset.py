@@ -12,6 +12,7 @@ contact benchmark A-2.2 (left wheel, 21 positions).
     [track]
     gauge = 1.435
     gauge_height = 0.014
+    cant = 0.0                 # m, left rail above the right (or cant_angle [rad]); cant_base
     [wheelset]
     flange_back_distance = 1.360
     flange_back_position = -0.070
@@ -33,7 +34,10 @@ contact benchmark A-2.2 (left wheel, 21 positions).
 
 Patch quantities are given in the wheel's contact frame with y towards the field side (for
 the right wheel the mirror image of the left, as CONTACT reports it); force_track is the force
-of the rail on the wheel in the track frame (x forward, y left, z up).
+of the rail on the wheel in the track frame (x forward, y left, z up), force_level the same in
+the level frame of a canted track (y horizontal, z up along the true vertical; equal to
+force_track without cant). With cant, positions are in the (canted) track frame and
+vertical_force acts along the true vertical.
 """
 
 HELP = "wheelset on track: contact search, patches, creepages and forces per position"
@@ -74,14 +78,16 @@ def run(args) -> int:
         motion = Motion(pos.speed, pos.pitch_rate, pos.lateral_velocity, 0.0, pos.roll_rate,
                         pos.yaw_rate)
         wheels = solve_wheelset(track, case.material, pose, motion, settings,
-                                vertical_force=pos.vertical_force, wheels=pos.wheels)
+                                vertical_force=pos.vertical_force, wheels=pos.wheels,
+                                cant=case.cant_angle)
         solved.append((pos, wheels))
         out["positions"].append({
             "lateral": pos.lateral, "yaw": pos.yaw, "roll": pos.roll,
             "wheels": {side: _wheel_json(res) for side, res in wheels.items()}})
     out["elapsed_s"] = time.perf_counter() - start
     out["settings"] = {"normal": settings.normal, "tangential": settings.tangential,
-                       "mu": settings.mu, "element_size": settings.element_size}
+                       "mu": settings.mu, "element_size": settings.element_size,
+                       "cant_angle": case.cant_angle}
     if args.rerun:
         _record(args.rerun, track, case, solved)
     if args.json:
@@ -103,7 +109,7 @@ def _wheel_json(res) -> dict:
             "pmax": p.pmax, "n_contact": int(p.n_contact), "n_adhesion": int(p.n_adhesion),
             "a": p.a, "b": p.b, "penetration": p.penetration})
     return {"patches": patches, "force_track": [float(f) for f in res.force_track],
-            "vertical": res.vertical}
+            "force_level": [float(f) for f in res.force_level], "vertical": res.vertical}
 
 
 def format_table(out: dict) -> str:

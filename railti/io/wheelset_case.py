@@ -4,7 +4,12 @@ track, one or more positions. All values SI; unknown keys and sections are error
     [material]    G or E, and nu (both bodies)
     [profiles]    wheel, rail: built-in name (S1002, UIC60) or a profile file (relative to the
                   case file); rail_inclination [rad] (0 when the file is already inclined)
-    [track]       gauge, gauge_height [m]
+    [track]       gauge, gauge_height [m]; cant [m] (superelevation: height of the left rail
+                  above the right, negative raises the right rail) over cant_base [m] (rail
+                  centre distance, default 1.5: sin φ = cant / cant_base), or cant_angle φ
+                  [rad] (positive raises the left rail); default 0. Positions and forces are
+                  in the track frame, which the cant rolls about the track centreline
+                  (DESIGN.md §3); vertical_force then acts along the true vertical.
     [wheelset]    flange_back_distance, flange_back_position, nominal_radius [m]
     [contact]     normal = "hertz" | "exact"; tangential = "fastsim" | "exact"; mu;
                   element_size [m]; spin = "uniform" | "local" (TANG: the reference point's
@@ -19,6 +24,7 @@ track, one or more positions. All values SI; unknown keys and sections are error
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -58,6 +64,7 @@ class WheelsetCase:
     rail_inclination: float
     gauge: float
     gauge_height: float
+    cant_angle: float
     flange_back_distance: float
     flange_back_position: float
     nominal_radius: float
@@ -99,6 +106,26 @@ def _material(t: Table) -> ContactMaterial:
     return ContactMaterial.of(m, m)
 
 
+def _cant_angle(t: Table) -> float:
+    """φ [rad] from ``cant`` [m] over ``cant_base`` [m] or from ``cant_angle``; 0 if neither."""
+    from railti.model.wheelset_forces import MAX_CANT
+
+    if t.has("cant") and t.has("cant_angle"):
+        raise t.error("cant", "give cant [m] or cant_angle [rad], not both")
+    if t.has("cant_angle"):
+        if t.has("cant_base"):
+            raise t.error("cant_base", "applies to cant [m] only, not to cant_angle")
+        return t.number("cant_angle", gt=-MAX_CANT, lt=MAX_CANT,
+                        why=f"a track canted by more than {MAX_CANT} rad (11°) is not a railway")
+    base = t.number("cant_base", 1.5, gt=0.5, lt=2.5, why="distance of the rail centres [m]")
+    cant = t.number("cant", 0.0, why="height of the left rail above the right [m]")
+    limit = base * math.sin(MAX_CANT)
+    if not abs(cant) < limit:
+        raise t.error("cant", f"must lie within ±{limit:.3g} m (±{MAX_CANT} rad over "
+                              f"cant_base {base:g} m), got {cant!r}")
+    return math.asin(cant / base)
+
+
 def _position(t: Table, nominal_radius: float) -> PositionCase:
     has_force, has_z = t.has("vertical_force"), t.has("vertical")
     if has_force == has_z:
@@ -135,6 +162,7 @@ def parse_wheelset_case(data: dict, source: str = "", base: Path = Path("."),
     track = top.table("track")
     gauge = track.number("gauge", 1.435, gt=0.5, lt=2.0)
     gauge_height = track.number("gauge_height", 0.014, gt=0.0, lt=0.05)
+    cant_angle = _cant_angle(track)
     track.done()
     ws = top.table("wheelset")
     fbd = ws.number("flange_back_distance", 1.360, gt=0.5, lt=2.0)
@@ -161,7 +189,8 @@ def parse_wheelset_case(data: dict, source: str = "", base: Path = Path("."),
     con.done()
     top.done()
     case = WheelsetCase(material=material, wheel=wheel, rail=rail, rail_inclination=inclination,
-                        gauge=gauge, gauge_height=gauge_height, flange_back_distance=fbd,
+                        gauge=gauge, gauge_height=gauge_height, cant_angle=cant_angle,
+                        flange_back_distance=fbd,
                         flange_back_position=fbp, nominal_radius=r0, normal=normal,
                         tangential=tangential, mu=mu, element_size=element,
                         spin=spin, combine_distance=combine_distance, positions=positions, conicity=conicity, base=base, source=source,

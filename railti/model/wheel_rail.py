@@ -398,15 +398,17 @@ def hertz_stiffness(p: Patch, material: ContactMaterial) -> float:
 
 
 def solve_vertical(patches: list[Patch], load: float, material: ContactMaterial,
-                   tangential_vertical: float = 0.0) -> float:
+                   tangential_vertical: float = 0.0, tilt: float = 0.0) -> float:
     """Vertical position [m] at which the Hertz patches carry the vertical ``load`` [N].
 
-    The vertical force of the patches is Σ N cosγ plus ``tangential_vertical``, the vertical
-    share Σ F_s sinγ of their lateral tangential forces (from a previous tangential solution),
-    with N = K (depth cosγ)^(3/2) per patch (:func:`hertz_stiffness`). Newton's method on the
-    depth u = −(min(gap0) + vertical) with the analytic stiffness dF/du = 1.5 Σ K cos^2.5 √d,
-    started from the deepest patch alone (an upper bound of u: the force is convex in u, so
-    the iterates decrease monotonically), to 1e-15 m."""
+    The vertical force of the patches is Σ N cos(γ+φ) plus ``tangential_vertical``, the
+    vertical share Σ F_s sin(γ+φ) of their lateral tangential forces (from a previous
+    tangential solution), with N = K (depth cosγ)^(3/2) per patch (:func:`hertz_stiffness`)
+    and φ = ``tilt`` [rad] the angle of the true vertical from the track z axis (a canted
+    track; the wheel moves along z). Newton's method on the depth u = −(min(gap0) + vertical)
+    with the analytic stiffness dF/du = 1.5 Σ K cos^1.5γ cos(γ+φ) √d, started from the deepest
+    patch alone (an upper bound of u: the force is convex in u, so the iterates decrease
+    monotonically), to 1e-15 m."""
     if not load > 0:
         raise InputError(f"vertical_force must be > 0 N, got {load!r}")
     target = load - tangential_vertical
@@ -414,8 +416,12 @@ def solve_vertical(patches: list[Patch], load: float, material: ContactMaterial,
         raise SolverError(f"the tangential forces carry {tangential_vertical:g} N of the "
                           f"{load:g} N vertical load: no normal load left")
     top = -min(p.gap0 for p in patches)
-    terms = [(top + p.gap0, hertz_stiffness(p, material) * math.cos(p.contact_angle) ** 2.5)
-             for p in patches]  # (depth offset: d = u − offset, K cos^2.5)
+    terms = [(top + p.gap0, hertz_stiffness(p, material) * math.cos(p.contact_angle) ** 1.5
+              * math.cos(p.contact_angle + tilt)) for p in patches]  # d = u − offset
+    if not all(k > 0 for _off, k in terms):
+        worst = max(abs(p.contact_angle + tilt) for p in patches)
+        raise SolverError(f"a contact normal {worst:.3g} rad from the true vertical cannot "
+                          "carry a vertical load")
     deepest = max(k for off, k in terms if off == 0.0)
     u = (target / deepest) ** (2.0 / 3.0)
     for _ in range(60):

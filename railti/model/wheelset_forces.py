@@ -7,6 +7,16 @@ With a prescribed vertical force the vertical position of each wheel is found fo
 load with the roll angle as given (as CONTACT does for the Manchester benchmark): the
 vertical force of the patches, Σ (N cosγ + F_s sinγ), equals the load, iterated with the
 tangential forces.
+
+Cant (superelevation): positions and forces are in the track frame, which the cant rolls by
+φ about the track centreline (DESIGN.md §3, :mod:`railti.model.track_geometry`: φ > 0 raises
+the left rail). The rails do not move in that frame; what the cant changes is the direction
+of gravity, e_v = (0, sin φ, cos φ) in track coordinates. A prescribed vertical force acts
+along e_v: the wheel moves along the track z axis (the lateral position is held, as
+prescribed) until the gravity component of the rail's force, Σ (N cos(γ+φ) + F_s sin(γ+φ))
+for the left wheel (φ → −φ for the right one, solved as a mirrored left wheel), equals the
+load. ``WheelResult.force_level`` is the force in the level frame (y horizontal to the left,
+z up along −g).
 """
 
 from __future__ import annotations
@@ -32,6 +42,7 @@ SPIN_MODES = ("uniform", "local")
 # FASTSIM are cheap; a flange in partial slip with a large tangential share needs ~10)
 _VERTICAL_ITERATIONS = {"hertz": 12, "exact": 5}
 _LOAD_TOL = 1e-4           # relative error of the vertical force that ends the iteration
+MAX_CANT = 0.2             # rad (11°; real tracks stay below ~0.12 rad, 180 mm on 1.5 m)
 
 
 @dataclass(frozen=True)
@@ -73,36 +84,43 @@ class ContactSettings:
 @dataclass
 class WheelResult:
     """One wheel: its patches (in the wheel's left-type contact frames), the force of the rail
-    on the wheel in the track frame [N] and the vertical position used [m]."""
+    on the wheel in the track frame [N] and the vertical position used [m]; force_level the
+    force in the level frame of a canted track (y horizontal, z along the true vertical)."""
 
     side: str
     patches: list[Patch]
     force_track: np.ndarray
     vertical: float
     pose: Pose = field(default_factory=Pose)
+    force_level: np.ndarray | None = None
 
 
 def solve_wheel(track: Track, material: ContactMaterial, pose: Pose, motion: Motion, side: str,
                 settings: ContactSettings, vertical_force: float | None = None,
                 wheel_surface: WheelSurface | None = None,
-                rail_surface: RailSurface | None = None) -> WheelResult:
+                rail_surface: RailSurface | None = None, cant: float = 0.0) -> WheelResult:
     """Contact of one wheel ("left" or "right"); see :func:`solve_wheelset`."""
     return solve_wheelset(track, material, pose, motion, settings, vertical_force, (side,),
-                          wheel_surface, rail_surface)[side]
+                          wheel_surface, rail_surface, cant)[side]
 
 
 def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: Motion,
                    settings: ContactSettings, vertical_force: float | None = None,
                    wheels: tuple[str, ...] = ("left", "right"),
                    wheel_surface: WheelSurface | None = None,
-                   rail_surface: RailSurface | None = None) -> dict[str, WheelResult]:
+                   rail_surface: RailSurface | None = None,
+                   cant: float = 0.0) -> dict[str, WheelResult]:
     """Contact of the wheels of one wheelset position. With ``vertical_force`` [N per wheel]
     each wheel's vertical position is solved for its own load (roll as given); otherwise
-    ``pose.vertical`` is used. All patches of all wheels share one gap-kernel launch (exact
-    normal) or one FASTSIM launch (Hertz)."""
+    ``pose.vertical`` is used. ``cant`` [rad]: roll φ of the track frame (positive raises the
+    left rail), which turns the direction of the vertical force (module docstring). All
+    patches of all wheels share one gap-kernel launch (exact normal) or one FASTSIM launch
+    (Hertz)."""
     for side in wheels:
         if side not in ("left", "right"):
             raise InputError(f"wheel side must be 'left' or 'right', got {side!r}")
+    if not (math.isfinite(cant) and abs(cant) <= MAX_CANT):
+        raise InputError(f"cant angle must lie within ±{MAX_CANT} rad, got {cant!r}")
     state = {}
     for side in wheels:
         pose_m = pose if side == "left" else pose.mirrored()
@@ -115,7 +133,8 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
         for p in candidates:
             hertz_stiffness(p, material)
         state[side] = dict(pose=pose_m, motion=motion_m, candidates=candidates,
-                           vertical=pose_m.vertical, tangential_vertical=0.0, patches=[])
+                           vertical=pose_m.vertical, tangential_vertical=0.0, patches=[],
+                           tilt=cant if side == "left" else -cant)
     exact = settings.normal == "exact"
     iterations = (_VERTICAL_ITERATIONS[settings.normal] + int(exact)) \
         if vertical_force is not None else 1
@@ -125,13 +144,13 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
             fresh = [replace(p) for p in st["candidates"]]
             if vertical_force is not None:
                 st["vertical"] = solve_vertical(fresh, vertical_force, material,
-                                                st["tangential_vertical"])
+                                                st["tangential_vertical"], st["tilt"])
             st["patches"] = combine(track, st["pose"], fresh, st["vertical"],
                                     settings.combine_distance if exact else 0.0)
             here = replace(st["pose"], vertical=st["vertical"])
             patch_creepages(track, here, st["motion"], st["patches"])
             targets = _normal_targets(st["patches"], material, vertical_force,
-                                      st["tangential_vertical"])
+                                      st["tangential_vertical"], st["tilt"])
             jobs += [(here, st["motion"], p, N, side) for p, N in zip(st["patches"], targets)]
         if exact and it == 0 and vertical_force is not None:
             # a cheap first estimate of the tangential forces' vertical share (Hertz +
@@ -143,13 +162,15 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
             _fastsim([job[2] for job in jobs], material, settings)
         else:
             loads = None if vertical_force is None else {
-                side: (vertical_force, st["tangential_vertical"]) for side, st in state.items()}
+                side: (vertical_force, st["tangential_vertical"], st["tilt"])
+                for side, st in state.items()}
             _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads)
         if vertical_force is not None:
             for st in state.values():
                 _next_tangential_share(st, vertical_force, estimate=exact and it == 0)
         if vertical_force is not None and (it > 0 or not exact) and all(
-                abs(_vertical_force(st["patches"]) - vertical_force) <= _LOAD_TOL * vertical_force
+                abs(_vertical_force(st["patches"], st["tilt"]) - vertical_force)
+                <= _LOAD_TOL * vertical_force
                 for st in state.values()):
             break
     out = {}
@@ -158,7 +179,9 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
         if side == "right":
             force = force * np.array([1.0, -1.0, 1.0])
         out[side] = WheelResult(side=side, patches=st["patches"], force_track=force,
-                                vertical=st["vertical"], pose=replace(pose, vertical=st["vertical"]))
+                                vertical=st["vertical"],
+                                pose=replace(pose, vertical=st["vertical"]),
+                                force_level=level_frame(force, cant))
     return out
 
 
@@ -170,9 +193,9 @@ def _next_tangential_share(st: dict, load: float, estimate: bool) -> None:
     patch slips: Σ N cosγ = load / (1 + ρ)); then secant steps on r(T) = T' − T, which also
     converge where the tangential force is not proportional to the load (partial slip,
     flanges with a large tangential share)."""
-    patches = st["patches"]
-    normal_part = sum(p.normal_force * math.cos(p.contact_angle) for p in patches)
-    t_out = sum(p.fs * math.sin(p.contact_angle) for p in patches)
+    patches, tilt = st["patches"], st["tilt"]
+    normal_part = sum(p.normal_force * math.cos(p.contact_angle + tilt) for p in patches)
+    t_out = sum(p.fs * math.sin(p.contact_angle + tilt) for p in patches)
     t_in = st["tangential_vertical"]
     history = st.setdefault("history", [])
     if not estimate:
@@ -185,10 +208,19 @@ def _next_tangential_share(st: dict, load: float, estimate: bool) -> None:
         st["tangential_vertical"] = load * rho / (1.0 + rho)
 
 
-def _vertical_force(patches: list[Patch]) -> float:
-    """Σ (N cosγ + F_s sinγ) [N]: the vertical force of the rail on the wheel."""
-    return sum(p.normal_force * math.cos(p.contact_angle) + p.fs * math.sin(p.contact_angle)
-               for p in patches)
+def _vertical_force(patches: list[Patch], tilt: float = 0.0) -> float:
+    """Σ (N cos(γ+φ) + F_s sin(γ+φ)) [N]: the force of the rail on the (left-type) wheel along
+    the true vertical of a track canted by φ (``tilt``, rad)."""
+    return sum(p.normal_force * math.cos(p.contact_angle + tilt)
+               + p.fs * math.sin(p.contact_angle + tilt) for p in patches)
+
+
+def level_frame(force_track: np.ndarray, cant: float) -> np.ndarray:
+    """A track-frame vector [N] in the level frame of a track canted by ``cant`` [rad]
+    (rotation by φ about x: y_t = cosφ e_h + sinφ e_v, z_t = −sinφ e_h + cosφ e_v)."""
+    c, s = math.cos(cant), math.sin(cant)
+    fx, fy, fz = force_track
+    return np.array([fx, c * fy - s * fz, s * fy + c * fz])
 
 
 def _estimate(jobs, material: ContactMaterial, settings: ContactSettings) -> None:
@@ -201,10 +233,11 @@ def _estimate(jobs, material: ContactMaterial, settings: ContactSettings) -> Non
     _fastsim(hertzian, material, settings)
 
 
-def _normal_targets(patches, material, vertical_force, tangential_vertical):
+def _normal_targets(patches, material, vertical_force, tangential_vertical, tilt=0.0):
     """Normal force per patch for a prescribed vertical force: the Hertz shares at the rigid
-    overlap, rescaled so that Σ (N cosγ) + Σ F_s sinγ equals the load exactly. None per patch
-    (use the rigid overlap as it is) without a prescribed force or for a non-Hertzian patch."""
+    overlap, rescaled so that Σ N cos(γ+φ) + Σ F_s sin(γ+φ) equals the load exactly (φ the
+    ``tilt`` of gravity, the cant). None per patch (use the rigid overlap as it is) without a
+    prescribed force or for a non-Hertzian patch."""
     if vertical_force is None:
         return [None] * len(patches)
     shares = []
@@ -213,7 +246,7 @@ def _normal_targets(patches, material, vertical_force, tangential_vertical):
             return [None] * len(patches)
         shares.append(hertz_stiffness(p, material)
                       * (p.penetration * math.cos(p.contact_angle)) ** 1.5)
-    carried = sum(N * math.cos(p.contact_angle) for N, p in zip(shares, patches))
+    carried = sum(N * math.cos(p.contact_angle + tilt) for N, p in zip(shares, patches))
     scale = (vertical_force - tangential_vertical) / carried
     return [N * scale for N in shares]
 
@@ -317,8 +350,9 @@ def gap_grids(track: Track, jobs, element_size: float,
 def _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads=None) -> None:
     """NORM (and TANG or FASTSIM) on the gap grid of every patch in ``jobs``.
 
-    ``loads``: per wheel (jobs' 5th item) the prescribed vertical force and the tangential
-    forces' vertical share, or None. A wheel with one patch gets its normal force directly;
+    ``loads``: per wheel (jobs' 5th item) the prescribed vertical force, the tangential
+    forces' vertical share and the tilt of gravity (cant, left-type), or None. A wheel with
+    one patch gets its normal force directly;
     with several (two-point contact) the patches share one rigid vertical shift Δz (approach
     Δz cosγ_i on patch i), found by a secant iteration on the wheel's vertical force — the load
     split then follows from the exact pressures, not from the Hertz estimate."""
@@ -341,7 +375,7 @@ def _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads=N
                 sols[k] = norm.solve_normal(grid, h, material, force=N) if N is not None \
                     else norm.solve_normal(grid, h, material, approach=0.0)
             continue
-        force, extra = load
+        force, extra, tilt = load
         patches = [jobs[k][2] for k in members]
 
         def solve_at(dz: float):
@@ -350,7 +384,8 @@ def _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads=N
                 grid, h, _n = grids[k]
                 out.append(norm.solve_normal(grid, h, material,
                                              approach=dz * math.cos(p.contact_angle)))
-            total = sum(s.normal_force * math.cos(p.contact_angle) for s, p in zip(out, patches))
+            total = sum(s.normal_force * math.cos(p.contact_angle + tilt)
+                        for s, p in zip(out, patches))
             return out, total + extra - force
 
         z0, (_, r0) = 0.0, solve_at(0.0)
