@@ -1,8 +1,10 @@
 """Vehicle dynamics cost: the Manchester coach (7 bodies, 84 states) on the linear coned-wheel
 contact, tangent track at 30 m/s, 1 mm lateral and 1 mrad yaw disturbance on every wheelset.
 
-Measures (JIT-free NumPy code; the first call is excluded anyway):
+Measures (the first call, with any JIT compilation, is excluded):
 * one right-hand-side evaluation, split into kinematics + contact, suspension and rigid body;
+* Vehicle.derivative (one Taichi launch) against Vehicle.derivative_reference (NumPy), µs per
+  call and their ratio, at the same state and contact forces;
 * 1 s simulated with railti's fixed-step RK4 at the step the stability check allows, against
   SciPy's adaptive ``solve_ivp`` RK45 (the baseline) and LSODA (stiff switching) on the same
   right-hand side, in the same process; accuracy of each vs RK4 at a quarter of the step.
@@ -49,12 +51,22 @@ def main(quick: bool = False) -> None:
     F, M, _ = vehicle.suspension.forces(with_frames(poses, frames, ref), zz)
     t_body, _ = time_call(lambda: (vehicle.bodies.poses(qq, uu, frames, ref),
                                    vehicle.bodies.derivatives(qq, uu, frames, F, M)))
-    t_frames, _ = time_call(lambda: vehicle.frames(0.0))
+    t_frames, _ = time_call(lambda: vehicle.path.state(vehicle.stations(0.0), vehicle.speed))
     stages = {"rhs_total_s": t_rhs, "kinematics_and_contact_s": t_contact, "suspension_s": t_susp,
               "rigid_bodies_s": t_body, "track_frames_s": t_frames}
     print(f"one right-hand side of the coach ({vehicle.size} states, {len(vehicle.suspension.bushings)} "
-          f"bushings, 4 wheelsets):")
+          f"bushings, 4 wheelsets; suspension and rigid bodies: the NumPy reference's parts):")
     print_table(["stage", "µs"], [[k[:-2], v * 1e6] for k, v in stages.items()])
+
+    # -- the vehicle's own ẏ: one Taichi launch against the NumPy formulation ----------------
+    forces = contact.evaluate(vehicle.wheelset_kinematics(0.0, y0, frames))
+    t_fast, _ = time_call(lambda: vehicle.derivative(0.0, y0, forces, 0.0, frames))
+    t_numpy, _ = time_call(lambda: vehicle.derivative_reference(0.0, y0, forces, 0.0, frames))
+    derivative = {"kernel_s": t_fast, "numpy_reference_s": t_numpy, "speed_up": t_numpy / t_fast}
+    print("\nVehicle.derivative (suspension + contact forces + Newton–Euler), same state and forces:")
+    print_table(["formulation", "µs per call", "ratio"],
+                [["NumPy reference (derivative_reference)", t_numpy * 1e6, 1.0],
+                 ["one Taichi launch (derivative)", t_fast * 1e6, t_numpy / t_fast]])
 
     # -- 1 s of simulated time -----------------------------------------------------------
     limit = check_step(f, 0.0, y0, 1e-5)
@@ -97,7 +109,8 @@ def main(quick: bool = False) -> None:
     path = write_json("bench_vehicle", {"problem": {"vehicle": vehicle.name, "states": vehicle.size,
                                                     "speed_m_s": speed, "simulated_s": T,
                                                     "contact": "linear coned wheel, f11=f22=1e7 N"},
-                                        "rhs_stages": stages, "stability_limit_s": limit,
+                                        "rhs_stages": stages, "derivative": derivative,
+                                        "stability_limit_s": limit,
                                         "results": records})
     print(f"written {path}")
 

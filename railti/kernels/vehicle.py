@@ -63,6 +63,7 @@ POSE_STRIDE = 18
 
 RESISTANCE_KINDS = {None: 0, "quadratic": 1, "davis": 2}
 TRACTION_CODES = {None: 0, "balance": 1, "hold": 2, "given": 3}
+FRAME_FIELDS = ("origin", "rotation", "velocity", "acceleration", "omega", "alpha")
 SINGULAR_COS = 1e-6  # |cos φ| below which the z-x-y Cardan angles are singular (as the reference)
 
 
@@ -444,15 +445,19 @@ class VehicleRhs:
         c = offsets["contact"]
         self._contact = [buf[c + 6 * nw * k:c + 6 * nw * (k + 1)].reshape(nw, 2, 3) for k in range(3)]
         self._out = buf[offsets["out"]:offsets["out"] + self.size]
+        self._last_frames = None
 
     def __call__(self, y, frames, contact=None, extra_torque: float = 0.0) -> np.ndarray:
-        """ẏ (size,) for the state y (size,), the frames (origin, rotation, velocity,
-        acceleration, omega, alpha) and the wheel–rail (force, moment, point) or None.
-        Raises ArithmeticError when a Cardan roll angle reaches ±90°."""
+        """ẏ (size,) for the state y (size,), the frames (an object with the arrays origin,
+        rotation, velocity, acceleration, omega, alpha, as FrameState; not modified between
+        calls: the same object is not copied in again) and the wheel–rail (force, moment,
+        point) or None. Raises ArithmeticError when a Cardan roll angle reaches ±90°."""
         buf = self.buffer
         self._y[:] = y
-        for view, value in zip(self._frames, frames):
-            view[...] = value
+        if frames is not self._last_frames:        # the same frames object: already in place
+            for view, name in zip(self._frames, FRAME_FIELDS):
+                view[...] = getattr(frames, name)
+            self._last_frames = frames
         if contact is not None and self.nw:
             for view, value in zip(self._contact, contact):
                 view[...] = value

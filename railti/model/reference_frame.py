@@ -79,11 +79,13 @@ class CircularPath:
         else:
             origin[:, 0] = sh / k
             origin[:, 1] = (1.0 - ch) / k
-        rz = np.zeros((n, 3, 3))
-        rz[:, 0, 0], rz[:, 0, 1] = ch, -sh
-        rz[:, 1, 0], rz[:, 1, 1] = sh, ch
-        rz[:, 2, 2] = 1.0
-        rotation = rz @ self._roll_matrix
+        # R_z(heading) R_x(roll), written out
+        cr, sr = self._roll_matrix[1, 1], self._roll_matrix[2, 1]
+        rotation = np.zeros((n, 9))
+        rotation[:, 0], rotation[:, 1], rotation[:, 2] = ch, -sh * cr, sh * sr
+        rotation[:, 3], rotation[:, 4], rotation[:, 5] = sh, ch * cr, -ch * sr
+        rotation[:, 7], rotation[:, 8] = sr, cr
+        rotation = rotation.reshape(n, 3, 3)
         tangent = np.stack([ch, sh, np.zeros(n)], axis=1)
         normal = np.stack([-sh, ch, np.zeros(n)], axis=1)
         velocity = v * tangent

@@ -42,20 +42,21 @@ GRAVITY = 9.81  # m/s², the value railway standards (EN 14363) use
 def rotation_zxy(angles: np.ndarray) -> np.ndarray:
     """R = R_z(ψ) R_x(φ) R_y(θ) for angles (n, 3) = (φ, θ, ψ); returns (n, 3, 3)."""
     angles = np.asarray(angles, dtype=float).reshape(-1, 3)
-    cf, sf = np.cos(angles[:, 0]), np.sin(angles[:, 0])
-    ct, st = np.cos(angles[:, 1]), np.sin(angles[:, 1])
-    cp, sp = np.cos(angles[:, 2]), np.sin(angles[:, 2])
-    R = np.empty((angles.shape[0], 3, 3))
-    R[:, 0, 0] = cp * ct - sp * sf * st
-    R[:, 1, 0] = sp * ct + cp * sf * st
-    R[:, 2, 0] = -cf * st
-    R[:, 0, 1] = -sp * cf
-    R[:, 1, 1] = cp * cf
-    R[:, 2, 1] = sf
-    R[:, 0, 2] = cp * st + sp * sf * ct
-    R[:, 1, 2] = sp * st - cp * sf * ct
-    R[:, 2, 2] = cf * ct
-    return R
+    c, s = np.cos(angles), np.sin(angles)
+    cf, ct, cp = c[:, 0], c[:, 1], c[:, 2]
+    sf, st, sp = s[:, 0], s[:, 1], s[:, 2]
+    spsf, cpsf = sp * sf, cp * sf
+    R = np.empty((angles.shape[0], 9))
+    R[:, 0] = cp * ct - spsf * st
+    R[:, 1] = -sp * cf
+    R[:, 2] = cp * st + spsf * ct
+    R[:, 3] = sp * ct + cpsf * st
+    R[:, 4] = cp * cf
+    R[:, 5] = sp * st - cpsf * ct
+    R[:, 6] = -cf * st
+    R[:, 7] = sf
+    R[:, 8] = cf * ct
+    return R.reshape(-1, 3, 3)
 
 
 def angles_zxy(R: np.ndarray) -> np.ndarray:

@@ -54,6 +54,7 @@ from railti.model.suspension import Suspension
 KINDS = ("car_body", "bogie", "wheelset", "body")
 TRACTION_MODES = ("balance", "hold")
 HOLD_FREQUENCY = 0.5  # Hz, of the "hold" speed controller (well below the vehicle's modes)
+FRAME_CACHE = 4       # track-frame states kept by Vehicle.frames (the times of one RK4 step)
 
 
 @dataclass(frozen=True)
@@ -222,6 +223,7 @@ class Vehicle:
         self.n_internal = self.suspension.n_internal
         self.size = 12 * self.n + self.n_internal
         self._kernel = None
+        self._frame_cache: dict = {}
 
     # -- state -----------------------------------------------------------------------------
     def split(self, y: np.ndarray):
@@ -241,8 +243,18 @@ class Vehicle:
         return self.start + self.speed * t + self.design[:, 0]
 
     def frames(self, t: float) -> FrameState:
-        """Track frames of all bodies at time t."""
-        return self.path.state(self.stations(t), self.speed)
+        """Track frames of all bodies at time t. The last :data:`FRAME_CACHE` results are kept
+        (an RK4 step asks for the same three times several times); the arrays are shared
+        between callers, do not modify them."""
+        key = (t, self.speed, self.start)
+        hit = self._frame_cache.get(key)
+        if hit is not None and hit[0] is self.path:
+            return hit[1]
+        frames = self.path.state(self.stations(t), self.speed)
+        if len(self._frame_cache) >= FRAME_CACHE:
+            del self._frame_cache[next(iter(self._frame_cache))]
+        self._frame_cache[key] = (self.path, frames)
+        return frames
 
     def initial_state(self) -> np.ndarray:
         """Design position, moving with the frames, wheelsets rolling at v / r₀."""
@@ -259,14 +271,15 @@ class Vehicle:
         q, u, _ = self.split(y)
         frames = self.frames(t) if frames is None else frames
         w = self.wheelsets
+        qw, uw = q[w], u[w]
         A = frames.rotation[w]
-        R = rotation_zxy(q[w, 3:])
+        R = rotation_zxy(qw[:, 3:])
         w_frame = to_frame(A, frames.omega[w])
-        r, rd = q[w, :3], u[w, :3]
+        r, rd = qw[:, :3], uw[:, :3]
         v_abs = to_frame(A, frames.velocity[w]) + cross(w_frame, r) + rd
         return WheelsetKinematics(time=t, speed=self.speed, station=self.stations(t)[w],
-                                  position=r, angles=q[w, 3:], rotation=R, velocity=rd,
-                                  velocity_abs=v_abs, omega=to_global(R, u[w, 3:]),
+                                  position=r, angles=qw[:, 3:], rotation=R, velocity=rd,
+                                  velocity_abs=v_abs, omega=to_global(R, uw[:, 3:]),
                                   frame_omega=w_frame, rolling_radius=self.rolling_radius)
 
     def derivative(self, t: float, y: np.ndarray, contact: ContactForces | None = None,
@@ -282,8 +295,7 @@ class Vehicle:
         if contact is not None:
             forces = (contact.force, contact.moment, contact.point)
         try:
-            return self._fast_rhs()(y, (frames.origin, frames.rotation, frames.velocity, frames.acceleration,
-                                        frames.omega, frames.alpha), forces, extra_torque)
+            return self._fast_rhs()(y, frames, forces, extra_torque)
         except ArithmeticError:
             raise InputError("rigid body: roll angle reached ±90°, where Cardan angles z-x-y are singular") from None
 
