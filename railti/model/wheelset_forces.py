@@ -138,20 +138,25 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
     exact = settings.normal == "exact"
     iterations = (_VERTICAL_ITERATIONS[settings.normal] + int(exact)) \
         if vertical_force is not None else 1
+    store: dict = {}  # exact solver: per wheel its grids and solutions (reused, warm starts)
+    pending = list(state)  # wheels whose load is not met yet
     for it in range(iterations):
         jobs = []  # (pose, motion, patch, normal-force target) of every patch of every wheel
-        for side, st in state.items():
-            fresh = [replace(p) for p in st["candidates"]]
-            if vertical_force is not None:
-                st["vertical"] = solve_vertical(fresh, vertical_force, material,
-                                                st["tangential_vertical"], st["tilt"])
-            st["patches"] = combine(track, st["pose"], fresh, st["vertical"],
-                                    settings.combine_distance if exact else 0.0)
-            here = replace(st["pose"], vertical=st["vertical"])
-            patch_creepages(track, here, st["motion"], st["patches"])
+        for side in pending:
+            st = state[side]
+            if side not in store:  # new geometry (the exact solver reuses its first one)
+                fresh = [replace(p) for p in st["candidates"]]
+                if vertical_force is not None:
+                    st["vertical"] = solve_vertical(fresh, vertical_force, material,
+                                                    st["tangential_vertical"], st["tilt"])
+                st["patches"] = combine(track, st["pose"], fresh, st["vertical"],
+                                        settings.combine_distance if exact else 0.0)
+                st["here"] = replace(st["pose"], vertical=st["vertical"])
+                patch_creepages(track, st["here"], st["motion"], st["patches"])
             targets = _normal_targets(st["patches"], material, vertical_force,
                                       st["tangential_vertical"], st["tilt"])
-            jobs += [(here, st["motion"], p, N, side) for p, N in zip(st["patches"], targets)]
+            jobs += [(st["here"], st["motion"], p, N, side)
+                     for p, N in zip(st["patches"], targets)]
         if exact and it == 0 and vertical_force is not None:
             # a cheap first estimate of the tangential forces' vertical share (Hertz +
             # FASTSIM), so that usually one exact solve meets the load
@@ -162,16 +167,18 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
             _fastsim([job[2] for job in jobs], material, settings)
         else:
             loads = None if vertical_force is None else {
-                side: (vertical_force, st["tangential_vertical"], st["tilt"])
-                for side, st in state.items()}
-            _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads)
-        if vertical_force is not None:
-            for st in state.values():
-                _next_tangential_share(st, vertical_force, estimate=exact and it == 0)
-        if vertical_force is not None and (it > 0 or not exact) and all(
-                abs(_vertical_force(st["patches"], st["tilt"]) - vertical_force)
-                <= _LOAD_TOL * vertical_force
-                for st in state.values()):
+                side: (vertical_force, state[side]["tangential_vertical"], state[side]["tilt"])
+                for side in pending}
+            _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads, store)
+        if vertical_force is None:
+            break
+        for side in pending:
+            _next_tangential_share(state[side], vertical_force, estimate=exact and it == 0)
+        if it > 0 or not exact:
+            pending = [side for side in pending
+                       if abs(_vertical_force(state[side]["patches"], state[side]["tilt"])
+                              - vertical_force) > _LOAD_TOL * vertical_force]
+        if not pending:
             break
     out = {}
     for side, st in state.items():
@@ -347,82 +354,136 @@ def gap_grids(track: Track, jobs, element_size: float,
     return out
 
 
-def _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads=None) -> None:
+def _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads=None,
+           store: dict | None = None) -> None:
     """NORM (and TANG or FASTSIM) on the gap grid of every patch in ``jobs``.
 
     ``loads``: per wheel (jobs' 5th item) the prescribed vertical force, the tangential
     forces' vertical share and the tilt of gravity (cant, left-type), or None. A wheel with
-    one patch gets its normal force directly;
-    with several (two-point contact) the patches share one rigid vertical shift Δz (approach
-    Δz cosγ_i on patch i), found by a secant iteration on the wheel's vertical force — the load
-    split then follows from the exact pressures, not from the Hertz estimate."""
-    from railti.model.contact import norm, tang
+    one patch gets its normal force directly; with several (two-point contact) the patches
+    share one rigid vertical shift Δz (approach Δz cosγ_i on patch i), found by a secant
+    iteration on the wheel's vertical force — the load split then follows from the exact
+    pressures, not from the Hertz estimate.
 
+    ``store`` (optional, updated in place): per wheel its grids, gaps and solutions. A wheel
+    found there is solved again on the same grids (no gap kernel; its patches' geometry is
+    that of the stored solve: only the load changed) with NORM, TANG and the shift Δz started
+    from the stored solution."""
     if not jobs:
         return
-    grids = gap_grids(track, [(job[0], job[2]) for job in jobs], settings.element_size,
-                      wheel_surface, rail_surface)
-    sols: list = [None] * len(jobs)
+    store = {} if store is None else store
     wheels: dict = {}
     for k, job in enumerate(jobs):
         wheels.setdefault(job[4], []).append(k)
+    new = [k for k, job in enumerate(jobs) if job[4] not in store]
+    grids = dict(zip(new, gap_grids(track, [(jobs[k][0], jobs[k][2]) for k in new],
+                                    settings.element_size, wheel_surface, rail_surface)
+                     if new else []))
     for wheel, members in wheels.items():
+        prev = store.get(wheel)
+        if prev is not None:
+            grids.update(zip(members, prev["grids"]))
+        warm = prev["normal"] if prev is not None else [None] * len(members)
         load = loads.get(wheel) if loads else None
         if load is None or len(members) == 1:
-            for k in members:
-                grid, h, _n = grids[k]
-                N = jobs[k][3]
-                sols[k] = norm.solve_normal(grid, h, material, force=N) if N is not None \
-                    else norm.solve_normal(grid, h, material, approach=0.0)
-            continue
-        force, extra, tilt = load
-        patches = [jobs[k][2] for k in members]
-
-        def solve_at(dz: float):
-            out = []
-            for k, p in zip(members, patches):
-                grid, h, _n = grids[k]
-                out.append(norm.solve_normal(grid, h, material,
-                                             approach=dz * math.cos(p.contact_angle)))
-            total = sum(s.normal_force * math.cos(p.contact_angle + tilt)
-                        for s, p in zip(out, patches))
-            return out, total + extra - force
-
-        z0, (_, r0) = 0.0, solve_at(0.0)
-        z1 = 1e-6 if r0 < 0 else -1e-6
-        s1, r1 = solve_at(z1)
-        for _ in range(12):
-            if abs(r1) <= _LOAD_TOL * force or r1 == r0:
-                break
-            z0, r0, (z1, (s1, r1)) = z1, r1, (z1 - r1 * (z1 - z0) / (r1 - r0),
-                                              solve_at(z1 - r1 * (z1 - z0) / (r1 - r0)))
-        for k, s in zip(members, s1):
-            sols[k] = s
-    for k, (pose, motion, p, _N, _wheel) in enumerate(jobs):
-        grid, h, normals = grids[k]
-        sol = sols[k]
-        p.normal_force, p.pmax, p.n_contact = sol.normal_force, sol.pmax, sol.n_contact
-        p.grid = grid
-        p.maps = {"gap": h, "pressure": sol.pressure}
-        if sol.n_contact == 0:
-            p.fx = p.fs = p.mn = 0.0
-            p.n_adhesion = 0
-            continue
-        if settings.tangential == "exact":
-            # "local": rigid spin per element from the local rail normal (Eq. 24, 27);
-            # "uniform": the spin of the reference point over the patch, as CONTACT does
-            spin = None
-            if settings.spin == "local":
-                _velocity, omega = wheelset_velocities(track, pose, motion)
-                spin = (normals @ omega) / p.speed
-            ts = tang.solve_steady(sol, material, settings.mu, p.creepage, speed=p.speed,
-                                   spin_field=spin)
-            p.fx, p.fs, p.mn, p.n_adhesion = ts.fx, ts.fy, ts.mz, ts.n_adhesion
-            p.maps.update(px=ts.px, py=ts.py)
+            sols = [_norm(grids[k], material, jobs[k][3], w) for k, w in zip(members, warm)]
+            shift = None
         else:
-            a_eq = 0.5 * grid.dx * np.count_nonzero(sol.contact.any(axis=1))
-            b_eq = 0.5 * grid.dy * np.count_nonzero(sol.contact.any(axis=0))
-            p.a, p.b = a_eq, b_eq
-            totals = fastsim.solve_batch(a_eq, b_eq, sol.normal_force, np.array([p.creepage]),
-                                         settings.mu, p.speed, material.G, material.nu)
-            p.fx, p.fs, p.mn = (float(v) for v in totals[0, :3])
+            sols, shift = _shared_shift([jobs[k][2] for k in members],
+                                        [grids[k] for k in members], material, load, warm,
+                                        prev["shift"] if prev is not None else None)
+        old_t = prev["tangential"] if prev is not None else [None] * len(members)
+        tangential = [_tangential(track, jobs[k], grids[k], sol, material, settings, t)
+                      for k, sol, t in zip(members, sols, old_t)]
+        store[wheel] = dict(grids=[grids[k] for k in members], normal=sols,
+                            tangential=tangential, shift=shift)
+
+
+def _norm(grid_h_n, material, force, warm):
+    """NORM on one patch's grid: force prescribed [N], or (None) at its rigid overlap."""
+    from railti.model.contact import norm
+
+    grid, h, _n = grid_h_n
+    initial = None if warm is None else warm.pressure
+    if force is not None:
+        return norm.solve_normal(grid, h, material, force=force, initial=initial)
+    return norm.solve_normal(grid, h, material, approach=0.0, initial=initial)
+
+
+def _shared_shift(patches, grids, material, load, warm, previous):
+    """NORM on the patches of one wheel sharing one vertical shift Δz [m] that makes the
+    wheel carry ``load`` = (vertical force, tangential share, tilt): Newton's first step from
+    the Hertz stiffness of the patches (dN/dδ = 1.5 N/δ, or the stored secant slope), then
+    secant steps; each NORM solve starts from the latest pressure. ``previous``: the stored
+    (Δz, slope) to start from. Returns (solutions, (Δz, slope))."""
+    from railti.model.contact import norm
+
+    force, extra, tilt = load
+    cos = [math.cos(p.contact_angle) for p in patches]
+    lever = [math.cos(p.contact_angle + tilt) for p in patches]
+
+    def solve_at(dz, start):
+        out = [norm.solve_normal(g, h, material, approach=dz * c,
+                                 initial=None if w is None else w.pressure)
+               for (g, h, _n), c, w in zip(grids, cos, start)]
+        return out, sum(s.normal_force * l for s, l in zip(out, lever)) + extra - force
+
+    z0, slope = (0.0, None) if previous is None else previous
+    s0, r0 = solve_at(z0, warm)
+    if abs(r0) <= _LOAD_TOL * force:
+        return s0, (z0, slope)
+    if slope is None:  # Hertz: N ∝ δ^1.5 with δ the patch's normal approach
+        slope = sum(1.5 * s.normal_force * c * l / max((p.penetration + z0) * c, 1e-9)
+                    for s, p, c, l in zip(s0, patches, cos, lever))
+        slope = slope if slope > 0 else force / 1e-5
+    z1 = z0 - r0 / slope
+    s1, r1 = solve_at(z1, s0)
+    for _ in range(12):
+        if abs(r1) <= _LOAD_TOL * force or r1 == r0:
+            break
+        slope = (r1 - r0) / (z1 - z0)
+        z0, r0, s0 = z1, r1, s1
+        z1 = z1 - r1 / slope
+        s1, r1 = solve_at(z1, s0)
+    else:
+        raise SolverError(f"exact normal problem: the vertical shift shared by {len(patches)} "
+                          f"patches did not meet the {force:g} N load (residual {r1:.3g} N)")
+    if r1 != r0:
+        slope = (r1 - r0) / (z1 - z0)
+    return s1, (z1, slope)
+
+
+def _tangential(track, job, grid_h_n, sol, material, settings, warm):
+    """Fill one patch's results from its NORM solution ``sol``; its tangential problem by
+    TANG (started from ``warm``, a stored solution on the same grid) or by FASTSIM on the
+    equivalent ellipse. Returns the TANG solution (None for FASTSIM or no contact)."""
+    pose, motion, p, _N, _wheel = job
+    grid, h, normals = grid_h_n
+    p.normal_force, p.pmax, p.n_contact = sol.normal_force, sol.pmax, sol.n_contact
+    p.grid = grid
+    p.maps = {"gap": h, "pressure": sol.pressure}
+    if sol.n_contact == 0:
+        p.fx = p.fs = p.mn = 0.0
+        p.n_adhesion = 0
+        return None
+    if settings.tangential == "exact":
+        from railti.model.contact import tang
+
+        # "local": rigid spin per element from the local rail normal (Eq. 24, 27);
+        # "uniform": the spin of the reference point over the patch, as CONTACT does
+        spin = None
+        if settings.spin == "local":
+            _velocity, omega = wheelset_velocities(track, pose, motion)
+            spin = (normals @ omega) / p.speed
+        ts = tang.solve_steady(sol, material, settings.mu, p.creepage, speed=p.speed,
+                               spin_field=spin, initial=warm)
+        p.fx, p.fs, p.mn, p.n_adhesion = ts.fx, ts.fy, ts.mz, ts.n_adhesion
+        p.maps.update(px=ts.px, py=ts.py)
+        return ts
+    a_eq = 0.5 * grid.dx * np.count_nonzero(sol.contact.any(axis=1))
+    b_eq = 0.5 * grid.dy * np.count_nonzero(sol.contact.any(axis=0))
+    p.a, p.b = a_eq, b_eq
+    totals = fastsim.solve_batch(a_eq, b_eq, sol.normal_force, np.array([p.creepage]),
+                                 settings.mu, p.speed, material.G, material.nu)
+    p.fx, p.fs, p.mn = (float(v) for v in totals[0, :3])
+    return None
