@@ -402,3 +402,22 @@ def test_cant_from_height_and_solver_bounds(track):
     with pytest.raises(InputError, match="cant angle"):
         solve_wheel(track, MATERIAL, Pose(), Motion(2.0), "left", ContactSettings(),
                     vertical_force=1e4, cant=0.5)
+
+
+def test_scalar_locus_point_equals_the_array_locus(track):
+    # wheel_rail._locus_point (Python floats, used for reference points) against
+    # contact_locus (arrays) on a yawed, rolled flange-to-tread sweep: same Newton fixed
+    # point, so θ to 1e-12 rad and the point to 1e-12 m; off-rail slices NaN in both.
+    from railti.model.wheel_rail import _locus_point, contact_locus
+
+    pose = Pose(0.006, 0.0, 0.002, 0.015)
+    y = np.linspace(-0.06, 0.06, 97)
+    loc = contact_locus(track, pose, y)
+    for k in range(y.size):
+        theta, x, yy, y_r = _locus_point(track, pose, float(y[k]), 0.0)
+        if not np.isfinite(loc.gap[k]):
+            assert not np.isfinite(theta)
+            continue
+        assert theta == pytest.approx(loc.theta[k], abs=1e-12)
+        assert (x, yy, y_r) == pytest.approx((loc.x[k], loc.y[k], loc.y_r[k]), abs=1e-12)
+    assert np.count_nonzero(np.isfinite(loc.gap)) > 40

@@ -23,6 +23,7 @@ principal curvatures at its deepest point.
 
 from __future__ import annotations
 
+import bisect
 import math
 import weakref
 from dataclasses import dataclass, field, replace
@@ -190,6 +191,17 @@ class _Envelope:
         self.x = np.asarray(spline.x, dtype=float)
         self.c = np.ascontiguousarray(spline.c, dtype=float)   # (4, n): t³, t², t, 1
         self.lo, self.hi = float(self.x[0]), float(self.x[-1])
+        self._x_list, self._c_list = self.x.tolist(), self.c.T.tolist()  # for :meth:`at`
+
+    def at(self, y: float) -> tuple[float, float, float]:
+        """(z, z', z'') at one y [m] (Python floats: no array overhead); NaN outside."""
+        if not self.lo <= y <= self.hi:
+            return math.nan, math.nan, math.nan
+        i = min(max(bisect.bisect_right(self._x_list, y) - 1, 0), len(self._c_list) - 1)
+        t = y - self._x_list[i]
+        c0, c1, c2, c3 = self._c_list[i]
+        return (((c0 * t + c1) * t + c2) * t + c3, (3.0 * c0 * t + 2.0 * c1) * t + c2,
+                6.0 * c0 * t + 2.0 * c1)
 
     def __call__(self, y: np.ndarray, value: bool = True):
         """(z, z', z'') at y (any shape) [m, -, 1/m]; (z', z'') only if not ``value``."""
@@ -283,6 +295,39 @@ def contact_locus(track: Track, pose: Pose, y_w: np.ndarray,
     y_r = p[..., 1] - track.rail_origin
     gap = np.where(converged, p[..., 2] + rail(y_r)[0], np.nan)
     return Locus(y_w=y_w, gap=gap, x=p[..., 0], y=p[..., 1], y_r=y_r, theta=theta)
+
+
+def _locus_point(track: Track, pose: Pose, y_w: float, theta: float) -> tuple[float, ...]:
+    """:func:`contact_locus` for one slice in Python floats (the same Newton iteration, for
+    the reference points of :func:`combine`, where array overhead dominates), started from
+    ``theta``. Returns (θ, x, y, y_r) of the locus point, vertical taken as 0; NaN for a
+    slice without a converged minimum."""
+    C = pose.rotation()
+    rail = _envelope(track.rail)
+    (c10, c11, c12), (c20, c22) = C[1], (C[2, 0], C[2, 2])
+    R = track.nominal_radius + _envelope(track.wheel).at(y_w)[0]
+    y_d = track.taping_line + y_w
+    y_lat = c11 * y_d + pose.lateral - track.rail_origin
+    for _ in range(30):
+        Rc, Rs = R * math.cos(theta), R * math.sin(theta)
+        _z, z1, z2 = rail.at(c10 * Rs - c12 * Rc + y_lat)
+        n1, n2 = -z1, -z2
+        dy = c10 * Rc + c12 * Rs
+        g1 = c20 * Rc + c22 * Rs - n1 * dy
+        g2 = c22 * Rc - c20 * Rs - n2 * dy * dy - n1 * (c12 * Rc - c10 * Rs)
+        if not (math.isfinite(g1) and math.isfinite(g2)):
+            return (math.nan,) * 4
+        step = -g1 / g2 if g2 > 0 else \
+            math.atan2(-(c20 - n1 * c10), c22 - n1 * c12) - theta
+        step = min(max(step, -0.1), 0.1)
+        theta += step
+        if g2 > 0 and abs(step) < 1e-9:
+            break
+    else:
+        return (math.nan,) * 4
+    p = C @ np.array([R * math.sin(theta), y_d, -R * math.cos(theta)])
+    return theta, float(p[0]), float(p[1] + pose.lateral), float(p[1] + pose.lateral
+                                                                  - track.rail_origin)
 
 
 def search_contacts(track: Track, pose: Pose, step: float = 5.0e-5,
@@ -464,15 +509,19 @@ def combine(track: Track, pose: Pose, patches: list[Patch], vertical: float,
             merged.append(p)
     if not merged:
         return merged
-    refs = [reference_point(track, p, vertical) for p in merged]
-    y_ref = np.array([y for y, _angle in refs])
-    # the reference slices' locus points, Newton started from the sampled locus
-    theta0 = np.array([np.interp(y, p.locus.y_w, p.locus.theta) for p, y in zip(merged, y_ref)])
-    points = _patches_from_locus(track, contact_locus(track, pose, y_ref, theta0))
-    for p, ref, (_y, angle) in zip(merged, points, refs):
+    for p in merged:
         p.penetration = -(p.gap0 + vertical)
-        p.y_wheel, p.y_rail, p.point, p.theta = ref.y_wheel, ref.y_rail, ref.point, ref.theta
-        p.contact_angle, p.rolling_radius = angle, ref.rolling_radius
+        y_ref, angle = reference_point(track, p, vertical)
+        # the reference slice's locus point, Newton started from the sampled locus
+        theta, x, y, y_r = _locus_point(track, pose, y_ref,
+                                        float(np.interp(y_ref, p.locus.y_w, p.locus.theta)))
+        if not math.isfinite(theta):
+            raise SolverError(f"no contact locus point at the reference slice y_w = "
+                              f"{y_ref * 1e3:.3f} mm of a patch")
+        p.y_wheel, p.y_rail, p.theta = y_ref, y_r, theta
+        p.point = np.array([x, y, -_envelope(track.rail).at(y_r)[0]])
+        p.contact_angle = angle
+        p.rolling_radius = track.nominal_radius + _envelope(track.wheel).at(y_ref)[0]
     return merged
 
 
