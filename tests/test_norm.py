@@ -139,3 +139,25 @@ def test_bad_input_and_non_convergence():
     with pytest.raises(SolverError, match="did not converge") as info:
         solve_normal(grid, h, STEEL, force=1e4, max_iter=2)
     assert info.value.iterations == 2 and info.value.residual > 0
+
+
+@pytest.mark.parametrize("prescribed", ["force", "approach"])
+def test_window_solution_equals_the_full_grid(prescribed, monkeypatch):
+    # Contact can only lie where h < δ (the displacement A p is ≥ 0), so NORM solves on the
+    # box of that set when it is small: on a grid of ±3 semi-axes the box holds ~35 % of the
+    # elements. Same LCP, so the same pressures as the full-grid solve (both to tol 1e-10 on
+    # the relative pressure change): agreement to 1e-8 of p_max, and the same contact set.
+    from railti.model.contact import norm
+
+    hz = hertz.solve_force(1.0, 2.0, 1.0e4, STEEL)
+    grid = Grid.hertzian(hz.a, hz.b, 48, 48, 3.0)
+    h = grid.quadratic_gap(1.0, 2.0)
+    kw = {"force": 1.0e4} if prescribed == "force" else {"approach": hz.approach}
+    windowed = solve_normal(grid, h, STEEL, **kw)
+    assert norm._window(grid, h < windowed.approach) is not None  # the box was used
+    monkeypatch.setattr(norm, "_WINDOW_SHARE", 0.0)  # no box is small enough: full grid
+    full = solve_normal(grid, h, STEEL, **kw)
+    np.testing.assert_array_equal(windowed.contact, full.contact)
+    np.testing.assert_allclose(windowed.pressure, full.pressure, atol=1e-8 * full.pmax)
+    assert windowed.approach == pytest.approx(full.approach, rel=1e-8)
+    np.testing.assert_allclose(windowed.gap, full.gap, atol=1e-8 * abs(full.approach))

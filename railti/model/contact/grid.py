@@ -85,6 +85,21 @@ class Grid:
         X, Y = self.mesh()
         return A * X * X + B * Y * Y
 
+    def box(self, mask: np.ndarray, margin: tuple[int, int] = (1, 1)) -> tuple[slice, slice] | None:
+        """(rows, columns) of the bounding box of ``mask`` (nx, ny), widened by ``margin``
+        elements each side within the grid; None when the mask is empty."""
+        rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+        if rows.size == 0:
+            return None
+        mi, mj = margin
+        return (slice(max(int(rows[0]) - mi, 0), min(int(rows[-1]) + 1 + mi, self.nx)),
+                slice(max(int(cols[0]) - mj, 0), min(int(cols[-1]) + 1 + mj, self.ny)))
+
+    def part(self, si: slice, sj: slice) -> "Grid":
+        """The sub-grid of rows si and columns sj (unit-step slices), in place."""
+        return Grid(self.x0 + si.start * self.dx, self.y0 + sj.start * self.dy, self.dx, self.dy,
+                    si.stop - si.start, sj.stop - sj.start)
+
     def check_field(self, name: str, values) -> np.ndarray:
         """``values`` as a finite float64 array of the grid's shape, else an InputError."""
         arr = np.asarray(values, dtype=np.float64)

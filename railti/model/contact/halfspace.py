@@ -17,24 +17,46 @@ from railti.model.materials import ContactMaterial
 
 
 _TT = ("xx", "xy", "yy")  # the symmetric 2 × 2 block of A_tt
+_PARTS_KEPT = 8
 
 
 class HalfSpace:
     """Influence operator of one grid and material (kernel spectra computed once)."""
 
-    def __init__(self, grid: Grid, material: ContactMaterial, shift: tuple[float, float] = (0.0, 0.0)):
+    def __init__(self, grid: Grid, material: ContactMaterial, shift: tuple[float, float] = (0.0, 0.0),
+                 kernels: np.ndarray | None = None):
         from railti.kernels.convolution import FFTConvolution
         from railti.kernels.influence import COMPONENTS, influence_kernels
 
         self.grid = grid
         self.material = material
+        self.shift = shift
         self.coupled = material.K != 0.0
-        kernels = influence_kernels(grid.nx, grid.ny, grid.dx, grid.dy, material.G, material.nu,
-                                    material.K, shift)
+        if kernels is None:
+            kernels = influence_kernels(grid.nx, grid.ny, grid.dx, grid.dy, material.G,
+                                        material.nu, material.K, shift)
+        self._all = kernels
+        self._parts: dict = {}
         names = [c for c in COMPONENTS if self.coupled or c not in ("xn", "yn")]
         self.kernels = {c: kernels[COMPONENTS.index(c)] for c in names}
         self._conv = FFTConvolution(self.kernels, grid.shape)
         self.self_influence = float(kernels[0, grid.nx - 1, grid.ny - 1])  # C_nn(0, 0) [m/Pa]
+
+    def part(self, nx: int, ny: int) -> "HalfSpace":
+        """The operator of an nx × ny part of the grid (same elements), its kernels cut from
+        this one's; the last few parts are kept."""
+        if not (1 <= nx <= self.grid.nx and 1 <= ny <= self.grid.ny):
+            raise ValueError(f"part ({nx}, {ny}) does not fit the grid {self.grid.shape}")
+        sub = self._parts.get((nx, ny))
+        if sub is None:
+            cx, cy = self.grid.nx - 1, self.grid.ny - 1
+            kernels = self._all[:, cx - (nx - 1):cx + nx, cy - (ny - 1):cy + ny]
+            grid = Grid(0.0, 0.0, self.grid.dx, self.grid.dy, nx, ny)
+            sub = HalfSpace(grid, self.material, self.shift, np.ascontiguousarray(kernels))
+            if len(self._parts) >= _PARTS_KEPT:
+                self._parts.pop(next(iter(self._parts)))
+            self._parts[(nx, ny)] = sub
+        return sub
 
     def normal(self, pn: np.ndarray) -> np.ndarray:
         """u_n = A_nn p_n [m] (normal–tangential coupling left out: Johnson's approximation)."""

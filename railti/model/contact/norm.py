@@ -14,6 +14,12 @@ The CG is preconditioned with the inverse of the circulant (FFT) spectrum of the
 kernel, Vollebregt's (2014) FFT-based preconditioner, which keeps the iteration count nearly
 independent of the grid size. Per iteration: one mat-vec and one preconditioner solve (two FFT
 pairs), plus a mat-vec when the projection changed the pressure.
+
+The iteration starts from a Hertz-shaped pressure scaled by one mat-vec (unless a warm start is
+given), and runs on the bounding box of {h < δ} when that box is small against the grid: the
+contact cannot lie elsewhere (u ≥ 0 for p ≥ 0), so the box holds the same solution with FFTs
+of its own, smaller size. With the force prescribed, δ comes from a first pass on the whole
+grid to 1e-3, and the box is checked against the final δ (re-solved on a larger box if not).
 """
 
 from __future__ import annotations
@@ -82,9 +88,9 @@ def solve_normal(grid: Grid, h, material: ContactMaterial, *, force: float | Non
     if initial is not None:
         p = np.clip(grid.check_field("initial pressure", initial), 0.0, None)
     elif force is not None:
-        p = np.full(grid.shape, force / (grid.size * dA))
+        p = _hertzian_start(space, h, force=force)
     else:
-        p = np.clip(approach - h, 0.0, None) / space.self_influence
+        p = _hertzian_start(space, h, approach=approach)
     if force is not None and p.sum() == 0.0:
         p = np.full(grid.shape, force / (grid.size * dA))
     if force is not None:
@@ -93,11 +99,106 @@ def solve_normal(grid: Grid, h, material: ContactMaterial, *, force: float | Non
     if approach is not None and not np.any(p > 0.0) and np.all(h >= approach):
         return _result(grid, p, h - approach, float(approach), 0, 0.0, normals)
 
-    t = np.zeros(grid.shape)
+    # Contact lies where h < δ (there e = 0 needs u = δ − h > 0; elsewhere e ≥ u ≥ 0 with
+    # p = 0): the problem is solved on the box of that set when it is small against the grid.
+    # With the approach prescribed the box is known; with the force prescribed, δ is first
+    # found to 1e-3 on the whole grid, and the box is checked against the final δ.
+    it = 0
+    if approach is not None:
+        window = _window(grid, h < approach)
+        p, it, delta = _solve_on(space, window, h, p, force, approach, tol, max_iter)
+    else:
+        if _window(grid, h < h.min() + 0.5 * (h.max() - h.min())) is not None:
+            p, it, delta = _iterate(space, h, p, force, None, max(tol, _FIRST_PASS_TOL), max_iter)
+        else:
+            delta = None  # the contact may cover most of the grid: no window
+        while delta is not None:
+            window = _window(grid, h < delta + _DELTA_MARGIN * (delta - h.min()))
+            p, more, delta = _solve_on(space, window, h, p, force, None, tol, max_iter - it)
+            it += more
+            if window is None:
+                break
+            outside = np.ones(grid.shape, dtype=bool)
+            outside[window] = False
+            if not np.any((h < delta) & outside):
+                break
+        else:
+            p, it, delta = _iterate(space, h, p, force, None, tol, max_iter)
+    e = space.normal(p) + h
+    if force is not None:
+        delta = float(e[p > 0.0].mean())
+    e -= delta
+    return _result(grid, p, e, float(delta), it, _residual(p, e, delta), normals)
+
+
+def _hertzian_start(space, h: np.ndarray, *, force=None, approach=None) -> np.ndarray:
+    """A first pressure shaped like Hertz's: p = K √(s − h) where h < s. For a Hertzian gap
+    the contact is h < s with s = h_min + (δ − h_min)/2; K makes A p best match δ − h there
+    (least squares, one mat-vec). With the force prescribed, δ is unknown: from a first level,
+    s is rescaled once by F ∝ (δ − h_min)^{3/2} to the force. The iteration starts from it;
+    it only has to be a fair guess. Falls back to the local estimate (δ − h)/C(0) where the
+    guess has no support."""
+    h_min = float(h.min())
+    depth = approach - h_min if approach is not None else 0.5 * (float(np.median(h)) - h_min)
+    p = np.zeros(h.shape)
+    for _ in range(2 if force is not None else 1):
+        if not depth > 0.0:
+            break
+        q = np.sqrt(np.clip(h_min + 0.5 * depth - h, 0.0, None))
+        inside = q > 0.0
+        u = space.normal(q)[inside]
+        target = (h_min + depth - h)[inside]
+        K = float(np.dot(u, target) / np.dot(u, u)) if np.any(u) else 0.0
+        p = K * q
+        if force is not None:
+            total = float(p.sum() * space.grid.element_area)
+            if not total > 0.0:
+                break
+            depth *= (force / total) ** (2.0 / 3.0)
+    if approach is not None and not np.any(p > 0.0):
+        p = np.clip(approach - h, 0.0, None) / space.self_influence
+    return p
+
+
+# the window is used when its box holds at most this share of the grid
+_WINDOW_SHARE = 0.6
+_FIRST_PASS_TOL = 1e-3     # relative pressure change of the whole-grid pass (force prescribed)
+_DELTA_MARGIN = 0.05       # the box covers h < δ + 5 % of (δ − min h)
+
+
+def _window(grid: Grid, mask: np.ndarray) -> tuple[slice, slice] | None:
+    """The bounding box of ``mask`` widened by one element, or None when it is empty or
+    would hold more than _WINDOW_SHARE of the grid."""
+    box = grid.box(mask)
+    if box is None or grid.part(*box).size > _WINDOW_SHARE * grid.size:
+        return None
+    return box
+
+
+def _solve_on(space, window, h, p, force, approach, tol, max_iter):
+    """:func:`_iterate` on the window (rows, columns; zero pressure outside it) or, for None,
+    on the whole grid."""
+    if window is None:
+        return _iterate(space, h, p, force, approach, tol, max_iter)
+    part = space.part(*space.grid.part(*window).shape)
+    pw, it, delta = _iterate(part, h[window], p[window], force, approach, tol, max_iter)
+    out = np.zeros_like(p)
+    out[window] = pw
+    return out, it, delta
+
+
+def _iterate(space, h, p, force, approach, tol, max_iter):
+    """The bound-constrained, preconditioned CG of Polonsky & Keer on one operator; returns
+    (p, iterations, δ). Raises SolverError after max_iter iterations."""
+    dA = space.grid.element_area
+    if force is not None:
+        p = p * (force / (p.sum() * dA)) if p.sum() > 0 else np.full(h.shape, force / (h.size * dA))
+    t = np.zeros(h.shape)
     g_old, delta = 1.0, approach
-    free_old = np.zeros(grid.shape, dtype=bool)
+    free_old = np.zeros(h.shape, dtype=bool)
+    change = np.inf
     u = space.normal(p)
-    for it in range(1, max_iter + 1):
+    for it in range(1, max(max_iter, 0) + 1):
         g = u + h
         active = p > 0.0
         if not np.any(active):
@@ -118,7 +219,7 @@ def solve_normal(grid: Grid, h, material: ContactMaterial, *, force: float | Non
         r = r_raw - r_raw[free].mean() if force is not None else r_raw
         denom = float(np.dot(r[free], t[free]))
         if denom <= 0.0 or G <= 0.0:
-            break  # already exact on the current contact set
+            return p, it, delta  # already exact on the current contact set
         tau = float(np.dot(g[free], t[free])) / denom
         p_old = p
         trial = p - tau * t
@@ -130,17 +231,13 @@ def solve_normal(grid: Grid, h, material: ContactMaterial, *, force: float | Non
         total = p.sum()
         change = np.abs(p - p_old).sum() / total if total > 0 else 0.0
         if change < tol:
-            break
-    else:
-        e = space.normal(p) + h - delta
-        raise SolverError(f"NORM did not converge in {max_iter} iterations "
-                          f"(relative change {change:.2e} > tol {tol:.1e}, "
-                          f"residual {_residual(p, e, delta):.2e})", residual=change, iterations=max_iter)
-    e = space.normal(p) + h
-    if force is not None:
-        delta = float(e[p > 0.0].mean())
-    e -= delta
-    return _result(grid, p, e, float(delta), it, _residual(p, e, delta), normals)
+            return p, it, delta
+    if delta is None:
+        delta = float((u + h)[p > 0.0].mean()) if np.any(p > 0.0) else 0.0
+    e = space.normal(p) + h - delta
+    raise SolverError(f"NORM did not converge in {max_iter} iterations "
+                      f"(relative change {change:.2e} > tol {tol:.1e}, "
+                      f"residual {_residual(p, e, delta):.2e})", residual=change, iterations=max_iter)
 
 
 def _residual(p: np.ndarray, e: np.ndarray, delta: float) -> float:

@@ -152,16 +152,12 @@ class _Window:
 
     @classmethod
     def around(cls, grid: Grid, mask: np.ndarray) -> "_Window":
-        rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
-        if rows.size == 0 or (rows[-1] - rows[0] + 1) * (cols[-1] - cols[0] + 1) > _WINDOW_SHARE * grid.size:
+        box = grid.box(mask, (0, 0))
+        if box is None or grid.part(*box).size > _WINDOW_SHARE * grid.size:
             return cls(slice(0, grid.nx), slice(0, grid.ny), grid)
-        mi = max(int(_MARGIN * (rows[-1] - rows[0] + 1)), 1)
-        mj = max(int(_MARGIN * (cols[-1] - cols[0] + 1)), 1)
-        si = slice(max(int(rows[0]) - mi, 0), min(int(rows[-1]) + 1 + mi, grid.nx))
-        sj = slice(max(int(cols[0]) - mj, 0), min(int(cols[-1]) + 1 + mj, grid.ny))
-        sub = Grid(grid.x0 + si.start * grid.dx, grid.y0 + sj.start * grid.dy, grid.dx, grid.dy,
-                   si.stop - si.start, sj.stop - sj.start)
-        return cls(si, sj, sub)
+        tight = grid.part(*box)
+        si, sj = grid.box(mask, (max(int(_MARGIN * tight.nx), 1), max(int(_MARGIN * tight.ny), 1)))
+        return cls(si, sj, grid.part(si, sj))
 
     def cut(self, a: np.ndarray) -> np.ndarray:
         """The window of a field (..., nx, ny)."""
