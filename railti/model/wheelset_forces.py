@@ -164,7 +164,9 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
         elif not exact:
             for _pose, _motion, p, N, _side in jobs:
                 _hertz(p, material, N)
-            _fastsim([job[2] for job in jobs], material, settings)
+            # slopes dF_s/dN for the first load step (Newton instead of a fixed-fraction guess)
+            _fastsim([job[2] for job in jobs], material, settings,
+                     slopes=it == 0 and vertical_force is not None)
         else:
             loads = None if vertical_force is None else {
                 side: (vertical_force, state[side]["tangential_vertical"], state[side]["tilt"])
@@ -195,9 +197,10 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
 def _next_tangential_share(st: dict, load: float, estimate: bool) -> None:
     """Update a wheel's assumed vertical share T of its tangential forces for the next solve.
 
-    A solve made with T returns T' = Σ F_s sinγ; the load is met when T' = T. First step: T as
-    the same fraction ρ = T'/Σ N cosγ of the normal forces' share (nearly invariant where the
-    patch slips: Σ N cosγ = load / (1 + ρ)); then secant steps on r(T) = T' − T, which also
+    A solve made with T returns T' = Σ F_s sinγ; the load is met when T' = T. First step: a
+    Newton step on r(T) = T' − T where FASTSIM gave the slopes dF_s/dN (``Patch.fs_slope``),
+    else T as the same fraction ρ = T'/Σ N cosγ of the normal forces' share (nearly invariant
+    where the patch slips: Σ N cosγ = load / (1 + ρ)); then secant steps on r, which also
     converge where the tangential force is not proportional to the load (partial slip,
     flanges with a large tangential share)."""
     patches, tilt = st["patches"], st["tilt"]
@@ -210,6 +213,11 @@ def _next_tangential_share(st: dict, load: float, estimate: bool) -> None:
     if len(history) >= 2 and history[-1][1] != history[-2][1]:
         (t0, r0), (t1, r1) = history[-2], history[-1]
         st["tangential_vertical"] = t1 - r1 * (t1 - t0) / (r1 - r0)
+    elif patches and all(p.fs_slope is not None for p in patches) and load > t_in:
+        # Newton: the normal forces scale with the load left to them, dN/dT = −N/(load − T)
+        d_out = -sum(p.fs_slope * p.normal_force * math.sin(p.contact_angle + tilt)
+                     for p in patches) / (load - t_in)
+        st["tangential_vertical"] = t_in - (t_out - t_in) / (d_out - 1.0)
     elif normal_part > 0:
         rho = t_out / normal_part
         st["tangential_vertical"] = load * rho / (1.0 + rho)
@@ -237,7 +245,7 @@ def _estimate(jobs, material: ContactMaterial, settings: ContactSettings) -> Non
         if p.A > 0 and p.B > 0:
             _hertz(p, material, N)
             hertzian.append(p)
-    _fastsim(hertzian, material, settings)
+    _fastsim(hertzian, material, settings, slopes=True)
 
 
 def _normal_targets(patches, material, vertical_force, tangential_vertical, tilt=0.0):
@@ -277,18 +285,30 @@ def _hertz(p: Patch, material: ContactMaterial, target: float | None) -> None:
     p.pmax = 3.0 * p.normal_force / (2.0 * math.pi * p.a * p.b)
 
 
-def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactSettings) -> None:
-    """FASTSIM on all patches of the wheel in one launch, strips of the element size."""
+_SLOPE_STEP = 1e-3  # relative load step of FASTSIM's dF_s/dN
+
+
+def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactSettings,
+             slopes: bool = False) -> None:
+    """FASTSIM on all patches of the wheel in one launch, strips of the element size.
+    ``slopes``: also each patch at a 0.1 % larger load (its Hertz ellipse scaled by
+    (1.001)^(1/3), the same grid and creepages) in the same launch, for ``Patch.fs_slope``."""
     if not patches:
         return
     d = settings.element_size
     nx = int(np.clip(max(math.ceil(2 * p.a / d) for p in patches), 8, 400))
     ny = int(np.clip(max(math.ceil(2 * p.b / d) for p in patches), 8, 400))
-    totals = fastsim.solve_batch([p.a for p in patches], [p.b for p in patches],
-                                 [p.normal_force for p in patches],
-                                 np.array([p.creepage for p in patches]), settings.mu,
-                                 [p.speed for p in patches], material.G, material.nu,
-                                 nx=nx, ny=ny)
+    scales = (1.0, 1.0 + _SLOPE_STEP) if slopes else (1.0,)
+    grow = [f ** (1.0 / 3.0) for f in scales]
+    totals = fastsim.solve_batch([p.a * g for g in grow for p in patches],
+                                 [p.b * g for g in grow for p in patches],
+                                 [p.normal_force * f for f in scales for p in patches],
+                                 np.array([p.creepage for _f in scales for p in patches]),
+                                 settings.mu, [p.speed for _f in scales for p in patches],
+                                 material.G, material.nu, nx=nx, ny=ny)
+    if slopes:
+        for p, base, more in zip(patches, totals[:len(patches)], totals[len(patches):]):
+            p.fs_slope = float(more[1] - base[1]) / (_SLOPE_STEP * p.normal_force)
     for p, (fx, fy, mz, _power, n_con, n_adh) in zip(patches, totals):
         p.fx, p.fs, p.mn = float(fx), float(fy), float(mz)
         # element counts on the case's element size, as CONTACT counts them
