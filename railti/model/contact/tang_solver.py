@@ -62,8 +62,11 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
         p = initial[0] * C
         slip = initial[1] & C
     else:
-        p = np.zeros((2,) + shape)
-        slip = np.zeros(shape, dtype=bool)
+        # no warm start: the preconditioner's approximation of the adhesive solution, L⁻¹(−W)
+        # (for steady rolling FASTSIM's strip integration of the rigid slip), slipping where
+        # it exceeds the traction bound
+        p = np.where(C, prob.precond(np.where(C, -W, 0.0), C), 0.0)
+        slip = C & (np.hypot(p[0], p[1]) > prob.bound_s)
     theta = np.arctan2(p[1], p[0])
     p = np.where(slip, g * np.stack([np.cos(theta), np.sin(theta)]), p)
     wscale = float(np.hypot(W[0], W[1])[C].max(initial=0.0))
