@@ -1,18 +1,25 @@
 """Wheelset on track, one position, both wheels (Manchester A-2.2 case 11: lateral −5 mm, yaw
-−12 mrad, 10 kN per wheel, S1002 on UIC60 1:40, 0.2 mm elements).
+−12 mrad, 10 kN per wheel, S1002 on UIC60 1:40, 0.2 mm elements; the right wheel has a
+two-point contact).
 
 1. gap kernel alone: h_r on a 100 × 100 candidate area per wheel (2 patches, one launch),
    Taichi vs the NumPy reference; target <= 0.5 ms;
-2. search + Hertz + FASTSIM per wheelset (vertical load solved for), and the same plus the gap
+2. contact search alone (both wheels): the contact locus on cached spline arrays vs the same
+   search evaluating the profiles through SciPy's spline objects (Profile.z, three calls per
+   evaluation: the search before the arrays were cached);
+3. search + Hertz + FASTSIM per wheelset (vertical load solved for), and the same plus the gap
    grids of both patches (one launch); target <= 1 ms;
-3. search + gap + NORM + TANG at 0.2 mm elements, vertical load prescribed; target <= 40 ms
+4. search + gap + NORM + TANG at 0.2 mm elements, vertical load prescribed; target <= 40 ms
    (CONTACT: about 75–115 ms per wheel, one thread, with its vertical-load iteration).
-Baseline side by side: the same pipelines with the NumPy gap reference in place of the kernel.
+Baseline side by side: the same pipelines with the NumPy gap reference in place of the kernel,
+and (2., 3.) with the SciPy profile evaluation. The JSON also counts, per wheelset solve, the
+FASTSIM launches, NORM and TANG solves and gap-kernel launches.
 Usage: python benchmarks/bench_wheelset.py [--quick]
 """
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from dataclasses import replace
 
@@ -21,12 +28,12 @@ import numpy as np
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from _common import print_table, time_call, write_json  # noqa: E402
 
-from railti.io.profiles import read_simpack  # noqa: E402
+from railti.io.profiles import data_path, read_simpack  # noqa: E402
 from railti.kernels import gap as kgap  # noqa: E402
 from railti.kernels import gap_reference, thread_count  # noqa: E402
-from railti.model import wheelset_forces  # noqa: E402
+from railti.model import wheel_rail, wheelset_forces  # noqa: E402
+from railti.model.contact import norm, tang  # noqa: E402
 from railti.model.materials import ContactMaterial, Material  # noqa: E402
-from railti.io.profiles import data_path  # noqa: E402
 from railti.model.profiles import Profile  # noqa: E402
 from railti.model.surfaces import RailSurface, WheelSurface, kernel_tables  # noqa: E402
 from railti.model.wheel_rail import (Motion, Pose, Track, combine, kernel_row,  # noqa: E402
@@ -51,6 +58,73 @@ def _numpy_gap_from_rail(params, tables):
     return h, n, partner, iters
 
 
+class _ScipyEnvelope:
+    """Baseline profile evaluation: (z, z', z'') by three Profile.z calls (SciPy PPoly)."""
+
+    def __init__(self, profile: Profile):
+        self.profile = profile
+        self.lo, self.hi = profile.y_range
+        self.fast = wheel_rail._Envelope(profile)  # scalar path unchanged
+
+    def __call__(self, y, value: bool = True):
+        return tuple(self.profile.z(y, nu) for nu in ((0, 1, 2) if value else (1, 2)))
+
+    def at(self, y):
+        return self.fast.at(y)
+
+
+@contextlib.contextmanager
+def _scipy_profiles():
+    """Run the wheel_rail search with the SciPy profile evaluation (the baseline)."""
+    original, made = wheel_rail._envelope, {}
+
+    def envelope(profile):
+        if id(profile) not in made:
+            made[id(profile)] = _ScipyEnvelope(profile)
+        return made[id(profile)]
+
+    wheel_rail._envelope = envelope
+    try:
+        yield
+    finally:
+        wheel_rail._envelope = original
+
+
+@contextlib.contextmanager
+def _numpy_gap():
+    """gap_grids imports gap_from_rail at call time: swap in the NumPy reference."""
+    kernel_fn = kgap.gap_from_rail
+    kgap.gap_from_rail = _numpy_gap_from_rail
+    try:
+        yield
+    finally:
+        kgap.gap_from_rail = kernel_fn
+
+
+def _counts(fn) -> dict:
+    """Solver calls of one ``fn()``: FASTSIM launches, NORM and TANG solves, gap launches."""
+    calls = {"fastsim_launches": 0, "norm_solves": 0, "tang_solves": 0, "gap_launches": 0}
+    patched = [(wheelset_forces.fastsim, "solve_batch", "fastsim_launches"),
+               (norm, "solve_normal", "norm_solves"), (tang, "solve_steady", "tang_solves"),
+               (kgap, "gap_from_rail", "gap_launches")]
+    originals = [getattr(mod, name) for mod, name, _key in patched]
+
+    def counting(original, key):
+        def wrapper(*args, **kwargs):
+            calls[key] += 1
+            return original(*args, **kwargs)
+        return wrapper
+
+    for (mod, name, key), original in zip(patched, originals):
+        setattr(mod, name, counting(original, key))
+    try:
+        fn()
+    finally:
+        for (mod, name, _key), original in zip(patched, originals):
+            setattr(mod, name, original)
+    return calls
+
+
 def main(quick: bool = False) -> None:
     w = read_simpack(data_path("MBench_S1002_v3.prw"))
     r = read_simpack(data_path("MBench_UIC60_v3.prr"))
@@ -73,7 +147,10 @@ def main(quick: bool = False) -> None:
     t_numpy, reps_numpy = time_call(lambda: gap_reference.gap_from_rail(params, tables),
                                     min_time=min_time, max_repeats=20)
 
-    # 2. and 3. full pipelines, kernel and NumPy gap
+    # 2.-4. search and full pipelines
+    def search():
+        return search_contacts(track, POSE), search_contacts(track, POSE.mirrored())
+
     def hertz():
         return solve_wheelset(track, MATERIAL, POSE, MOTION, ContactSettings("hertz", "fastsim"),
                               vertical_force=1e4)
@@ -88,33 +165,35 @@ def main(quick: bool = False) -> None:
         return solve_wheelset(track, MATERIAL, POSE, MOTION, ContactSettings("exact", "exact"),
                               vertical_force=1e4)
 
-    timings = {}
-    for label, fn in (("search+Hertz+FASTSIM", hertz), ("search+gap+Hertz+FASTSIM", hertz_with_gap),
-                      ("search+gap+NORM+TANG", exact)):
-        timings[label] = time_call(fn, min_time=min_time, max_repeats=200 if "NORM" not in label else 20)
+    steps = (("search (both wheels)", search), ("search+Hertz+FASTSIM", hertz),
+             ("search+gap+Hertz+FASTSIM", hertz_with_gap), ("search+gap+NORM+TANG", exact))
+    timings = {label: time_call(fn, min_time=min_time,
+                                max_repeats=200 if "NORM" not in label else 20)
+               for label, fn in steps}
+    counts = {label: _counts(fn) for label, fn in steps[1:]}
     res = exact()
     n_elements = sum(p.grid.nx * p.grid.ny for s in res for p in res[s].patches)
-    # baseline: gap_grids imports gap_from_rail at call time, so swapping the module attribute
-    # puts the NumPy reference in its place
-    kernel_fn = kgap.gap_from_rail
-    kgap.gap_from_rail = _numpy_gap_from_rail
-    try:
-        baseline = {label: time_call(fn, min_time=min_time, max_repeats=20)
-                    for label, fn in (("search+gap+Hertz+FASTSIM", hertz_with_gap),
-                                      ("search+gap+NORM+TANG", exact))}
-    finally:
-        kgap.gap_from_rail = kernel_fn
+    baseline = {}
+    with _numpy_gap():
+        for label, fn in steps[2:]:
+            baseline[label] = ("numpy gap", time_call(fn, min_time=min_time, max_repeats=20))
+    with _scipy_profiles():
+        for label, fn in steps[:2]:
+            baseline[label] = ("scipy profiles", time_call(fn, min_time=min_time, max_repeats=50))
 
     targets = {"gap kernel 2x100x100": 0.5e-3, "search+gap+Hertz+FASTSIM": 1e-3,
                "search+gap+NORM+TANG": 40e-3}
-    table = [["gap kernel 2x100x100", t_kernel * 1e3, t_numpy * 1e3, t_numpy / t_kernel, 0.5]]
+    table = [["gap kernel 2x100x100", t_kernel * 1e3, "numpy reference", t_numpy * 1e3,
+              t_numpy / t_kernel, 0.5]]
     for label, (t, _reps) in timings.items():
-        b = baseline.get(label, (float("nan"), 0))[0]
-        table.append([label, t * 1e3, b * 1e3, b / t if b == b else float("nan"),
+        kind, (b, _r) = baseline[label]
+        table.append([label, t * 1e3, kind, b * 1e3, b / t,
                       targets.get(label, float("nan")) * 1e3])
     print(f"Wheelset, one position, both wheels; {thread_count()} Taichi threads; "
           f"exact grids {n_elements} elements in total")
-    print_table(["step", "railti ms", "numpy-gap ms", "ratio", "target ms"], table)
+    print_table(["step", "railti ms", "baseline", "baseline ms", "ratio", "target ms"], table)
+    for label, c in counts.items():
+        print(f"  {label}: " + ", ".join(f"{k} {v}" for k, v in c.items()))
     records = {
         "position": {"lateral": POSE.lateral, "yaw": POSE.yaw, "roll": POSE.roll,
                      "vertical_force_per_wheel": 1e4, "element_size": 2e-4},
@@ -122,12 +201,14 @@ def main(quick: bool = False) -> None:
                        "numpy_s": t_numpy, "repeats": [reps_kernel, reps_numpy],
                        "target_s": 0.5e-3, "met": t_kernel <= 0.5e-3},
         "pipelines": {label: {"s_per_wheelset": t, "repeats": reps,
-                              "numpy_gap_s_per_wheelset": baseline.get(label, (None,))[0],
+                              "baseline": baseline[label][0],
+                              "baseline_s_per_wheelset": baseline[label][1][0],
+                              "solver_calls": counts.get(label),
                               "target_s": targets.get(label),
                               "met": (t <= targets[label]) if label in targets else None}
                       for label, (t, reps) in timings.items()},
         "exact_elements": n_elements, "threads": thread_count(),
-        "vertical_iterations": wheelset_forces._VERTICAL_ITERATIONS,
+        "max_vertical_iterations": wheelset_forces._VERTICAL_ITERATIONS,
     }
     path = write_json("bench_wheelset", records)
     print(f"written {path}")
