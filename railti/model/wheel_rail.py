@@ -82,12 +82,19 @@ class Pose:
         return Pose(-self.lateral, self.vertical, -self.roll, -self.yaw)
 
     def rotation(self) -> np.ndarray:
-        """C_WR = R_z(yaw) R_x(roll), wheelset → track frame."""
+        """C_WR = R_z(yaw) R_x(roll), wheelset → track frame (3, 3), read-only (computed
+        once per pose)."""
+        return self._rotation
+
+    @cached_property
+    def _rotation(self) -> np.ndarray:
         cr, sr = math.cos(self.roll), math.sin(self.roll)
         cy, sy = math.cos(self.yaw), math.sin(self.yaw)
         Rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
         Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-        return Rz @ Rx
+        C = Rz @ Rx
+        C.flags.writeable = False
+        return C
 
 
 @dataclass(frozen=True)
@@ -246,6 +253,9 @@ def _slice_points(track: Track, pose: Pose, y_w: np.ndarray, theta: np.ndarray,
     return local @ C.T + centre, R
 
 
+_SCALAR_TAIL = 16  # slices left in the locus iteration below which it goes on in Python floats
+
+
 def contact_locus(track: Track, pose: Pose, y_w: np.ndarray,
                   theta0: np.ndarray | None = None) -> Locus:
     """The contact locus of a left-type wheel for the slices y_w [m] (vertical taken as 0);
@@ -291,7 +301,12 @@ def contact_locus(track: Track, pose: Pose, y_w: np.ndarray,
         theta[active] = np.where(ok, th + step, th)
         converged[active[small]] = True
         active = active[ok & ~small]
-        if active.size == 0:
+        if active.size <= _SCALAR_TAIL:
+            # the last few slices: the same iteration in Python floats (no array overhead)
+            for k in active:
+                theta_k = _locus_point(track, pose, float(y_w[k]), float(theta[k]))[0]
+                if math.isfinite(theta_k):
+                    theta[k], converged[k] = theta_k, True
             break
     p, _R = _slice_points(track, replace(pose, vertical=0.0), y_w, theta, R)
     y_r = p[..., 1] - track.rail_origin
@@ -304,9 +319,9 @@ def _locus_point(track: Track, pose: Pose, y_w: float, theta: float) -> tuple[fl
     the reference points of :func:`combine`, where array overhead dominates), started from
     ``theta``. Returns (θ, x, y, y_r) of the locus point, vertical taken as 0; NaN for a
     slice without a converged minimum."""
-    C = pose.rotation()
+    C = pose.rotation().tolist()
     rail = _envelope(track.rail)
-    (c10, c11, c12), (c20, c22) = C[1], (C[2, 0], C[2, 2])
+    (c10, c11, c12), (c20, c22) = C[1], (C[2][0], C[2][2])
     R = track.nominal_radius + _envelope(track.wheel).at(y_w)[0]
     y_d = track.taping_line + y_w
     y_lat = c11 * y_d + pose.lateral - track.rail_origin
@@ -327,9 +342,10 @@ def _locus_point(track: Track, pose: Pose, y_w: float, theta: float) -> tuple[fl
             break
     else:
         return (math.nan,) * 4
-    p = C @ np.array([R * math.sin(theta), y_d, -R * math.cos(theta)])
-    return theta, float(p[0]), float(p[1] + pose.lateral), float(p[1] + pose.lateral
-                                                                  - track.rail_origin)
+    lx, lz = R * math.sin(theta), -R * math.cos(theta)
+    x = C[0][0] * lx + C[0][1] * y_d + C[0][2] * lz
+    y = c10 * lx + c11 * y_d + c12 * lz + pose.lateral
+    return theta, x, y, y - track.rail_origin
 
 
 def search_contacts(track: Track, pose: Pose, step: float = 5.0e-5,
@@ -409,12 +425,10 @@ def penetrated_interval(patch: Patch, vertical: float) -> tuple[float, float]:
         k -= 1
     if g[k] >= 0.0:
         return patch.y_wheel, patch.y_wheel
-    left = k
-    while left > 0 and g[left - 1] < 0.0:
-        left -= 1
-    right = k
-    while right < y.size - 1 and g[right + 1] < 0.0:
-        right += 1
+    apart = g >= 0.0  # the run of overlapping samples around k, bounded by the first apart
+    before, after = np.flatnonzero(apart[:k]), np.flatnonzero(apart[k + 1:])
+    left = int(before[-1]) + 1 if before.size else 0
+    right = k + int(after[0]) if after.size else y.size - 1
 
     def cross(i_in: int, i_out: int) -> float:
         if not (0 <= i_out < y.size) or not np.isfinite(g[i_out]):
