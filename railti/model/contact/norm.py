@@ -201,26 +201,32 @@ def _iterate(space, h, p, force, approach, tol, max_iter):
     for it in range(1, max(max_iter, 0) + 1):
         g = u + h
         active = p > 0.0
-        if not np.any(active):
+        n_active = np.count_nonzero(active)
+        if n_active == 0:
             raise SolverError("NORM: the contact area vanished during the iteration",
                               residual=float("nan"), iterations=it)
         if force is not None:
-            delta = float(g[active].mean())
+            delta = float(np.sum(g, where=active)) / n_active
         g -= delta
         free = active | (g < 0.0)  # loaded elements and penetrating unloaded ones
-        z = np.where(free, space.normal_preconditioner(np.where(free, g, 0.0)), 0.0)
-        if force is not None:
-            z[free] -= z[free].mean()
-        G = float(np.dot(g[free], z[free]))
-        conjugate = np.array_equal(free, free_old)
-        t = np.where(free, z + (G / g_old) * t if conjugate else z, 0.0)
+        n_free = np.count_nonzero(free)
+        z = space.normal_preconditioner(np.where(free, g, 0.0))
+        shift = float(np.sum(z, where=free)) / n_free if force is not None else 0.0
+        z = np.where(free, z - shift, 0.0)
+        # z, t (and hence the sums below) vanish outside the free set
+        G = float(np.vdot(g, z))
+        if np.array_equal(free, free_old):
+            t = np.where(free, z + (G / g_old) * t, 0.0)
+        else:
+            t = z
         g_old, free_old = G, free
         r_raw = space.normal(t)
-        r = r_raw - r_raw[free].mean() if force is not None else r_raw
-        denom = float(np.dot(r[free], t[free]))
+        denom = float(np.vdot(r_raw, t))
+        if force is not None:  # r = r_raw − its mean over the free set
+            denom -= float(np.sum(r_raw, where=free)) / n_free * float(t.sum())
         if denom <= 0.0 or G <= 0.0:
             return p, it, delta  # already exact on the current contact set
-        tau = float(np.dot(g[free], t[free])) / denom
+        tau = float(np.vdot(g, t)) / denom
         p_old = p
         trial = p - tau * t
         p = np.clip(trial, 0.0, None)
