@@ -504,12 +504,17 @@ def solve_vertical(patches: list[Patch], load: float, material: ContactMaterial,
     return top - u
 
 
+REFERENCE_RULES = ("contact", "load")
+
+
 def combine(track: Track, pose: Pose, patches: list[Patch], vertical: float,
-            distance: float = 0.0) -> list[Patch]:
+            distance: float = 0.0, reference: str = "contact") -> list[Patch]:
     """Keep the patches that penetrate at ``vertical``; merge those whose penetrated slice
     intervals overlap or lie less than ``distance`` [m] apart (CONTACT's D_COMB; the deeper one
     keeps its Hertz data), then move each patch's contact point and contact angle to its
-    reference point (:func:`reference_point`)."""
+    reference point (:func:`reference_point`; ``reference`` its rule)."""
+    if reference not in REFERENCE_RULES:
+        raise InputError(f"reference must be one of {REFERENCE_RULES}, got {reference!r}")
     active = [p for p in patches if p.gap0 + vertical < 0.0]
     for p in active:
         p.interval = penetrated_interval(p, vertical)
@@ -527,7 +532,7 @@ def combine(track: Track, pose: Pose, patches: list[Patch], vertical: float,
         return merged
     for p in merged:
         p.penetration = -(p.gap0 + vertical)
-        y_ref, angle = reference_point(track, p, vertical)
+        y_ref, angle = reference_point(track, p, vertical, reference)
         # the reference slice's locus point, Newton started from the sampled locus
         theta, x, y, y_r = _locus_point(track, pose, y_ref,
                                         float(np.interp(y_ref, p.locus.y_w, p.locus.theta)))
@@ -535,16 +540,25 @@ def combine(track: Track, pose: Pose, patches: list[Patch], vertical: float,
             raise SolverError(f"no contact locus point at the reference slice y_w = "
                               f"{y_ref * 1e3:.3f} mm of a patch")
         p.y_wheel, p.y_rail, p.theta = y_ref, y_r, theta
-        p.point = np.array([x, y, -_envelope(track.rail).at(y_r)[0]])
-        p.contact_angle = angle
+        z_r, z1_r, _z2 = _envelope(track.rail).at(y_r)
+        p.point = np.array([x, y, -z_r])
+        p.contact_angle = angle if angle is not None else math.atan(-z1_r)
         p.rolling_radius = track.nominal_radius + _envelope(track.wheel).at(y_ref)[0]
     return merged
 
 
-def reference_point(track: Track, patch: Patch, vertical: float) -> tuple[float, float]:
-    """(wheel slice y_w [m], contact angle [rad]) of a patch's contact reference point, as
-    CONTACT defines it: the centre of gravity of the rigid interpenetration weighted with the
-    squared overlap, and the same-weighted mean of the rail inclination over the patch.
+def reference_point(track: Track, patch: Patch, vertical: float,
+                    rule: str = "contact") -> tuple[float, float | None]:
+    """(wheel slice y_w [m], contact angle [rad] or None) of a patch's contact reference point.
+
+    ``rule = "contact"``: as CONTACT defines it, the centre of gravity of the rigid
+    interpenetration weighted with the squared overlap, and the same-weighted mean of the rail
+    inclination over the patch (used with the exact solvers, which take any reference point).
+    ``rule = "load"``: the centre of the normal force in the strip (Winkler) approximation of
+    the rigid overlap, weight d^(3/2) per slice (its overlap length ∝ √d times its parabolic
+    depth), angle None: that of the rail at the point. An equivalent Hertz ellipse is best
+    placed there, at the bulk of the load: on the centred Manchester wheelset it lies 0.2 mm
+    from the exact pressure centre, CONTACT's point 0.49 mm (tests/test_wheelset.py).
 
     A slice with vertical overlap d(y) against a wheel circle of radius R overlaps where
     d − x²/2R > 0, and ∫ (d − x²/2R)² dx = (16/15) d^(5/2) √(2R): so each sampled slice of
@@ -561,13 +575,15 @@ def reference_point(track: Track, patch: Patch, vertical: float) -> tuple[float,
     lo, hi = patch.interval
     inside = (locus.y_w >= lo) & (locus.y_w <= hi) & np.isfinite(locus.gap)
     depth = np.clip(-(locus.gap[inside] + vertical), 0.0, None)
-    weight = depth ** 2.5
+    weight = depth ** (2.5 if rule == "contact" else 1.5)
     if np.count_nonzero(weight) < 3:
-        return patch.y_wheel, patch.contact_angle
+        return patch.y_wheel, (patch.contact_angle if rule == "contact" else None)
     total = np.sum(weight)
-    inclination = np.arctan(-track.rail.z(locus.y_r[inside], 1))
-    return (float(np.sum(locus.y_w[inside] * weight) / total),
-            float(np.sum(inclination * weight) / total))
+    y_ref = float(np.sum(locus.y_w[inside] * weight) / total)
+    if rule != "contact":
+        return y_ref, None
+    inclination = np.arctan(-_envelope(track.rail)(locus.y_r[inside])[1])
+    return y_ref, float(np.sum(inclination * weight) / total)
 
 
 # -- kinematics -----------------------------------------------------------------------------
