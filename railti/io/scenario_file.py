@@ -11,7 +11,9 @@ The built-in default is ``railti/data/scenarios/default.toml``, which documents 
     [wheelset]          flange_back_distance, flange_back_position, gauge_height [m]
     [contact]           normal = "hertz"; tangential = "fastsim" | "linear"; mu;
                         fastsim_grid = [nx, ny]; lateral_range, table_step [m];
-                        material G [Pa], nu
+                        material G [Pa], nu; exact_wheelsets = [1, ...] (NORM +
+                        transient TANG on these, numbered from the front),
+                        exact_element_size [m], exact_substeps
     [[rail_corrugation]]  wavelength, amplitude [m], phase [rad], start, length, taper [m]
                         (a section along the track), rails = ["left", "right"]
     [[wheel_out_of_round]] wheelsets = [1, 2, ...] (numbered from the front), order,
@@ -65,6 +67,9 @@ class ContactOptions:
     table_step: float = 2.5e-4
     G: float = 8.2e10
     nu: float = 0.28
+    exact_wheelsets: tuple[int, ...] = ()   # 0-based; NORM + transient TANG on these
+    exact_element_size: float = 5e-4
+    exact_substeps: int = 1
 
 
 @dataclass(frozen=True)
@@ -138,7 +143,7 @@ def _grid(t: Table, key: str, default: tuple[int, int]) -> tuple[int, int]:
     return int(value[0]), int(value[1])
 
 
-def _contact(t: Table) -> ContactOptions:
+def _contact(t: Table, n_wheelsets: int = 4) -> ContactOptions:
     d = ContactOptions()
     normal = t.string("normal", d.normal, choices=("hertz",))
     tangential = t.string("tangential", d.tangential, choices=("fastsim", "linear"))
@@ -150,11 +155,34 @@ def _contact(t: Table) -> ContactOptions:
                                why="tabulated lateral shift of the wheelset [m]"),
         table_step=t.number("table_step", d.table_step, gt=1e-5, le=1e-3),
         G=t.number("G", d.G, gt=0.0, why="shear modulus [Pa]"),
-        nu=t.number("nu", d.nu, ge=0.0, lt=0.5, why="Poisson's ratio"))
+        nu=t.number("nu", d.nu, ge=0.0, lt=0.5, why="Poisson's ratio"),
+        **_exact(t, d, n_wheelsets))
     t.done()
     if out.table_step > out.lateral_range:
         raise t.error("table_step", "must not exceed lateral_range")
     return out
+
+
+def _exact(t: Table, d: ContactOptions, n_wheelsets: int) -> dict:
+    """exact_wheelsets = [1, ...] (numbered from the front): NORM + transient TANG on these
+    wheelsets (railti.model.exact_contact); exact_element_size [m] of their grids and
+    exact_substeps (TANG steps per time step) only together with exact_wheelsets."""
+    ws = t.raw("exact_wheelsets", [])
+    if (not isinstance(ws, list)
+            or not all(isinstance(i, int) and not isinstance(i, bool) and 1 <= i <= n_wheelsets for i in ws)
+            or len(set(ws)) != len(ws)):
+        raise t.error("exact_wheelsets", f"must be a list of distinct wheelset numbers 1..{n_wheelsets}, got {ws!r}")
+    if not ws:
+        for key in ("exact_element_size", "exact_substeps"):
+            if t.has(key):
+                raise t.error(key, "needs exact_wheelsets (the wheelsets with exact contact)")
+    size = t.number("exact_element_size", d.exact_element_size, ge=1e-4, le=2e-3,
+                    why="element size of the NORM/TANG grids [m]")
+    substeps = t.integer("exact_substeps", d.exact_substeps, ge=1, le=20)
+    if ws and not t.number("mu", d.mu) > 0.0:
+        raise t.error("mu", "must be > 0 with exact_wheelsets (TANG needs friction)")
+    return dict(exact_wheelsets=tuple(sorted(i - 1 for i in ws)), exact_element_size=size,
+                exact_substeps=substeps)
 
 
 def _corrugation(t: Table) -> CorrugationSection:

@@ -333,6 +333,12 @@ class Simulation:
             self.table, self.material, tangential=c.tangential, mu=c.mu, fastsim_grid=c.fastsim_grid,
             rails=self.rails, rail_irregularity=surfaces.rail if surfaces.sections else None,
             wheel_irregularity=surfaces.wheel if surfaces.oor else None)
+        if c.exact_wheelsets:
+            from railti.model.exact_contact import ExactContact, ExactSettings
+
+            settings = ExactSettings(wheelsets=c.exact_wheelsets, element_size=c.exact_element_size,
+                                     substeps=c.exact_substeps, mu=c.mu)
+            self.contact = ExactContact(self.contact, self.wheel_track, settings, self.dt, self.wheel_names)
         self.setup_seconds = time.perf_counter() - t0
         self.step_limit: dict = {}
 
@@ -387,6 +393,7 @@ class Simulation:
         its equilibrium on the deflected rails, and the rails their deflection under those
         loads (the loads change by far less than 0.1 % in the last pass)."""
         veh = self.vehicle
+        self._reset_contact()
         if self.tracks:                        # fresh, undeformed windows (also after a run)
             self.tracks, self.groups = self._track_windows()
             self.rails.tracks, self.rails.groups = self.tracks, self.groups
@@ -458,6 +465,7 @@ class Simulation:
         completed) and the error is re-raised by :func:`run_or_raise` callers."""
         veh, dt = self.vehicle, self.dt
         n_steps = self.scenario.n_steps if n_steps is None else int(n_steps)
+        self._reset_contact()
         y = self.initial_state() if y0 is None else np.array(y0, dtype=float)
         self._restore_start()
         if self.scenario.run.check_step:
@@ -472,7 +480,7 @@ class Simulation:
         t = 0.0
         kin = veh.wheelset_kinematics(t, y)
         rails.sample(t, rails.lam(kin))
-        forces = contact.evaluate(kin)
+        forces = self._end_of_step(kin, 0)
         t_output += self._observe(observer, stats, 0, t, y, kin, forces)
         error = None
         k = 0
@@ -490,7 +498,7 @@ class Simulation:
                     raise SolverError(f"step {k} (t = {t:.6g} s): the vehicle state is not finite; "
                                       "the time step is probably above the stability limit", iterations=k)
                 kin = veh.wheelset_kinematics(t, y)
-                forces = contact.evaluate(kin)
+                forces = self._end_of_step(kin, k)
                 b = time.perf_counter()
                 t_vehicle += (b - a) - (_contact_seconds(contact) - c0)
                 self._check_table(k, t, contact)
@@ -517,6 +525,19 @@ class Simulation:
             summary.error = str(error)
             self.error = error
         return summary
+
+    def _reset_contact(self) -> None:
+        """Exact contact: no correction or traction history from an earlier run (the static
+        equilibrium and the step-size check are those of the tabulated contact)."""
+        reset = getattr(self.contact, "reset", None)
+        if reset is not None:
+            reset()
+
+    def _end_of_step(self, kin: WheelsetKinematics, k: int) -> ContactForces:
+        """The contact forces at the end of step k (k = 0: the initial state): the exact
+        contact model's once-per-step evaluation where there is one, else the table's."""
+        evaluate_step = getattr(self.contact, "evaluate_step", None)
+        return self.contact.evaluate(kin) if evaluate_step is None else evaluate_step(kin, k)
 
     def _check_table(self, k: int, t: float, contact: TabulatedContact) -> None:
         d = contact.last

@@ -1,0 +1,591 @@
+"""Exact contact (NORM + transient TANG) on chosen wheelsets of a ``railti run`` (paper §5.1.2, §5.2.4).
+
+:class:`ExactContact` wraps the :class:`~railti.model.track_contact.TabulatedContact` of the
+run (Hertz + FASTSIM or linear creep for every wheel) and replaces its forces on the chosen
+wheelsets by those of Kalker's exact theory.
+
+Exact evaluation (once per time step, at the step end, :meth:`ExactContact.evaluate_step`),
+per wheel of an exact wheelset, solved as a left-type wheel (the right wheel mirrored, as in
+:mod:`railti.model.wheelset_forces`):
+
+1. pose: the wheelset's lateral position and height relative to that wheel's own rail
+   (design irregularities and flexible-track deflection, ``y − Δy_s``, ``z − Δz_s``, as the
+   table does), its roll and its yaw (the table ignores yaw);
+2. contact search and patches of :mod:`railti.model.wheel_rail` (``search_contacts``,
+   ``combine``: two-point contact gives two patches, or one combined grid when they lie
+   closer than ``combine_distance``);
+3. undeformed distance on one potential-contact grid per patch (gap kernel, one launch for
+   all patches), including the rail corrugation at the patch's track position and the wheel
+   out-of-roundness at the wheel's pitch angle (the same providers the table uses). The grid
+   has square elements of ``element_size``, is centred on the patch's reference point and
+   keeps its shape from step to step (the influence kernels are cached per shape); it grows by
+   30 % when the contact area reaches its edge;
+4. NORM with the approach given by the state (vertical position prescribed, no load
+   iteration), warm-started from the previous step's pressure;
+5. rigid creepages at the wheel point of the reference point (relative to the rail surface
+   velocity) and transient TANG (Eq. 47) over the step, warm-started from, and with the B
+   influence of, the previous step's tractions (shifted onto the new grid when the patch
+   moves over the profile): ``substeps`` steps of rolling distance V·Δt/substeps each. At the
+   first step of a run the tractions start from the steady-state solution, then marched by
+   transient steps until the forces settle, so the run starts in steady rolling.
+
+A wheel whose search finds no penetration carries no force and is flagged (``in_contact``
+False). NORM or TANG failing to converge raises :class:`~railti.errors.SolverError` naming
+the step, the wheel and the residual.
+
+Coupling (a staggered scheme, first order in Δt for the exact part). Inside the RK4 stages of a
+step the exact wheels get the tabulated forces plus the correction ΔF = F_exact − F_table,
+ΔM (about the table's contact point) from the last exact evaluation, held constant over the
+step; a wheel that was lifted off in the exact evaluation, or is lifted off in the table at the
+stage, carries no force. At the step end the exact forces themselves are returned: they load
+the rails and are the next step's first RK4 stage. Evaluating the exact problem at every RK4
+stage would cost four times as much (and TANG's transient state would have to be rewound per
+stage); the held correction is what fits the real-time budget.
+
+Accuracy of the discretisation (S1002 / UIC60, wheelset 1 of the Manchester coach at its
+static equilibrium, measured with railti; see tests/test_run_exact.py and the benchmark):
+NORM normal force at 0.5 mm elements within 0.05 % of 0.2 mm (1 mm: 0.35 %); Hertz (the
+table) within 2 % of NORM on the tread. Transient TANG converges to a steady state that
+depends on the rolling distance per step dq (Kalker's backward difference in time): at
+dq = 3 mm (30 m/s, 1e-4 s) F_x is 11 % and F_y 3.5 % above the 0.2 mm steady solution in partial
+slip, at dq = 1 mm (``substeps = 3``) 2.5 % and 1 %, at dq = 0.5 mm 0.5 % and 0.3 %.
+
+SI units; arrays indexed (wheelset, wheel) with wheel 0 left, 1 right, as in
+:mod:`railti.model.track_contact`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from railti.errors import InputError, SolverError
+from railti.model.contact import norm, tang
+from railti.model.contact.creepage import rigid_creepage
+from railti.model.contact.grid import Grid
+from railti.model.materials import ContactMaterial
+from railti.model.surfaces import kernel_tables
+from railti.model.track_contact import RailInputs, StageTimes, TabulatedContact
+from railti.model.vehicle import ContactForces, WheelsetKinematics
+from railti.model.wheel_rail import (Patch, Pose, Track, _slice_points, combine, kernel_row,
+                                     search_contacts)
+
+SIDES = ("left", "right")
+MIRROR = np.array([1.0, -1.0, 1.0])          # a vector under y -> -y
+MIRROR_AXIAL = np.array([-1.0, 1.0, -1.0])   # a moment (pseudo-vector) under y -> -y
+_WHEEL_TABLE = 8192                          # samples of R_irr over one revolution
+_MATCH_DISTANCE = 3e-3                       # m: a patch continues one of the last step within this
+_GROW = 1.3                                  # grid growth when the contact reaches its edge
+_SETTLE_STEPS = 40                           # transient steps at most to settle the first step
+_SETTLE_TOL = 1e-3                           # relative force change that ends the settling
+
+
+@dataclass(frozen=True)
+class ExactSettings:
+    """wheelsets: 0-based indices of the exact wheelsets; element_size [m] of the NORM/TANG
+    grids; substeps: TANG steps per time step; mu: friction coefficient; combine_distance [m]
+    (CONTACT's D_COMB, as in :class:`~railti.model.wheelset_forces.ContactSettings`)."""
+
+    wheelsets: tuple[int, ...]
+    element_size: float = 5e-4
+    substeps: int = 1
+    mu: float = 0.3
+    combine_distance: float = 4e-3
+
+    def __post_init__(self):
+        if not self.wheelsets:
+            raise InputError("exact contact: give at least one wheelset")
+        if not (math.isfinite(self.element_size) and 5e-5 <= self.element_size <= 5e-3):
+            raise InputError(f"exact contact: element_size must lie in [5e-5, 5e-3] m, got {self.element_size!r}")
+        if not (isinstance(self.substeps, int) and 1 <= self.substeps <= 50):
+            raise InputError(f"exact contact: substeps must be an integer in 1..50, got {self.substeps!r}")
+        if not (math.isfinite(self.mu) and self.mu > 0):
+            raise InputError(f"exact contact: TANG needs a friction coefficient mu > 0, got {self.mu!r}")
+
+
+@dataclass
+class PatchState:
+    """One exact patch after a step: its grid (coordinates relative to the reference point:
+    x along the track, y the tangent coordinate), the reference point (y_rail [m] rail profile
+    coordinate, x_ref [m] along the track from the wheelset centre), the rail profile
+    coordinate y_r0 of the grid's y edge, cos γ, and the NORM / TANG solutions (in the
+    left-type contact frame), creepage (ξ, η, φ) over the speed V [m/s] (the run's reference
+    speed, or the rolling speed at the point);
+    force (3,) and moment (3,) about ``point`` (3,) in the left-type track frame of the pose."""
+
+    grid: Grid
+    y_rail: float
+    x_ref: float
+    y_r0: float
+    cos_gamma: float
+    contact_angle: float
+    normal: norm.NormalSolution | None = None
+    tangential: tang.TangentialSolution | None = None
+    creepage: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    speed: float = 0.0
+    force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    moment: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    point: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    gap: np.ndarray | None = None
+    previous: "PatchState | None" = field(default=None, repr=False)   # the last step's, for warm starts
+
+    @property
+    def normal_force(self) -> float:
+        return 0.0 if self.normal is None else self.normal.normal_force
+
+
+@dataclass
+class WheelExact:
+    """An exact wheel after a step: its patches, force (3,) of the rail on the wheel and
+    moment (3,) about ``point`` (3,) in the wheelset's track frame (relative to its origin,
+    right wheel mirrored back), creepage (3,) in the table's convention, in_contact."""
+
+    patches: list[PatchState]
+    force: np.ndarray
+    moment: np.ndarray
+    point: np.ndarray
+    creepage: np.ndarray
+    in_contact: bool
+
+
+# -- surfaces of one wheel and one rail for the gap kernel ---------------------------------------
+
+class _RailSamples:
+    """The rail of one wheel for :func:`railti.model.surfaces.kernel_tables`: its profile and
+    the irregularity N_irr from the run's provider at track distance λ0 + x [m]."""
+
+    def __init__(self, profile, provider, lam0: float, side: float):
+        self.profile, self.provider, self.lam0, self.side = profile, provider, lam0, side
+
+    def table(self, x0: float, x1: float, y0: float, y1: float, step: float):
+        if self.provider is None:
+            return np.zeros((2, 2)), np.array([x0, 1.0, 0.0, y0, 1.0, 0.0])
+        mx = max(int(math.ceil((x1 - x0) / step)) + 1, 2)
+        my = max(int(math.ceil((y1 - y0) / step)) + 1, 2)
+        xs, ys = np.linspace(x0, x1, mx), np.linspace(y0, y1, my)
+        X, Y = np.meshgrid(xs, ys, indexing="ij")
+        values = self.provider(self.lam0 + X, Y, np.full(X.shape, self.side))
+        return values, np.array([x0, xs[1] - xs[0], mx, y0, ys[1] - ys[0], my])
+
+
+class _WheelSamples:
+    """The wheel of one wheel for the gap kernel: profile and R_irr(α) in the non-rotating
+    wheelset frame, R_irr_material(α + pitch) from the run's provider (the table's convention:
+    the material angle at the lowest point is pitch − π/2)."""
+
+    def __init__(self, profile, provider, pitch: float, wheelset: int, side: float):
+        self.profile, self.provider = profile, provider
+        self.pitch, self.wheelset, self.side = pitch, wheelset, side
+
+    def table(self, n: int = _WHEEL_TABLE) -> np.ndarray:
+        if self.provider is None:
+            return np.zeros((n, 2))
+        alpha = 2.0 * math.pi * np.arange(n) / n + self.pitch
+        h = 1e-6
+
+        def f(a):
+            return self.provider(a, np.full(a.shape, self.wheelset), np.full(a.shape, self.side))
+
+        return np.stack([f(alpha), (f(alpha + h) - f(alpha - h)) / (2 * h)], axis=-1)
+
+
+# -- grids --------------------------------------------------------------------------------------
+
+def required_shape(p: Patch, d: float) -> tuple[int, int, float]:
+    """Elements (nx, ny) a patch needs and the tangent coordinate s_c [m] of its centre: the
+    extent of :func:`railti.model.wheelset_forces.patch_grid` (x over ±1.25 √(2Rδ) + 2d, y over
+    the penetrated interval widened by 30 % and 3 elements each side)."""
+    half_x = 1.25 * math.sqrt(2.0 * p.rolling_radius * max(p.penetration, 1e-9)) + 2 * d
+    width = p.interval[1] - p.interval[0]
+    lo = (p.interval[0] - p.y_wheel) - 0.15 * width - 3 * d
+    hi = (p.interval[1] - p.y_wheel) + 0.15 * width + 3 * d
+    c = math.cos(p.contact_angle)
+    return max(int(math.ceil(2 * half_x / d)), 4), max(int(math.ceil((hi - lo) / (c * d))), 4), 0.5 * (lo + hi) / c
+
+
+def centred_grid(nx: int, ny: int, d: float, s_c: float) -> Grid:
+    """nx × ny elements of d × d centred on x = 0, s = s_c (coordinates from the reference point)."""
+    return Grid(-0.5 * nx * d, s_c - 0.5 * ny * d, d, d, int(nx), int(ny))
+
+
+def shift_onto(values: np.ndarray, old: PatchState, grid: Grid, x_ref: float, y_r0: float,
+               cos_gamma: float, order: int = 1) -> np.ndarray:
+    """A field (nx, ny) of the old patch state on the new grid (same element size): element
+    (i, j) of the new grid lies at (i + di, j + dj) of the old one, with di, dj from the moves
+    of the grid's corner along the track and over the rail profile; zero outside."""
+    from scipy.ndimage import map_coordinates
+
+    d = grid.dx
+    di = ((x_ref + grid.x0) - (old.x_ref + old.grid.x0)) / d
+    dj = (y_r0 - old.y_r0) / (cos_gamma * d)
+    I, J = np.meshgrid(np.arange(grid.nx) + di, np.arange(grid.ny) + dj, indexing="ij")
+    return map_coordinates(values.astype(float), [I, J], order=order, mode="constant", cval=0.0)
+
+
+def _on_edge(mask: np.ndarray) -> bool:
+    return bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
+
+
+# -- one exact evaluation -------------------------------------------------------------------------
+
+@dataclass
+class WheelJob:
+    """One wheel to solve: left-type pose and velocities (track frame of the pose: mirrored for
+    the right wheel), its wheel and rail surfaces, the previous patch states, names."""
+
+    pose: Pose
+    velocity: np.ndarray
+    omega: np.ndarray
+    wheel: object
+    rail: object
+    previous: list[PatchState]
+    name: str
+    speed: float = 0.0       # reference speed V [m/s] of the creepages (0: the rolling speed at the point)
+
+
+def solve_exact_wheels(track: Track, material: ContactMaterial, jobs: list[WheelJob],
+                       settings: ExactSettings, *, mode: str, dt: float = 0.0,
+                       times=(), label: str = "") -> list[list[PatchState]]:
+    """Exact contact of every wheel in ``jobs`` (one gap launch for all patches).
+
+    mode: "steady" (steady TANG), "transient" (``settings.substeps`` transient steps over dt
+    [s] from each patch's previous state; a new patch starts without traction) or "settle"
+    (steady, then transient steps of dt/substeps until the forces change by < 0.1 %).
+    Returns per wheel its patch states (left-type frame of its pose). ``times``: StageTimes
+    to add the geometry / normal / tangential seconds to; ``label`` prefixes errors.
+    """
+    t0 = time.perf_counter()
+    d = settings.element_size
+    plans = []  # (job index, patch, state)
+    for w, job in enumerate(jobs):
+        candidates = search_contacts(track, job.pose)
+        for p in combine(track, job.pose, candidates, job.pose.vertical, settings.combine_distance):
+            plans.append((w, p, _plan(p, job.previous, d)))
+    _gaps(track, jobs, plans, d)
+    t1 = time.perf_counter()
+    for w, p, st in plans:
+        _normal(track, jobs[w], p, st, material, d, label)
+    t2 = time.perf_counter()
+    for w, p, st in plans:
+        if st.normal.n_contact:
+            _tangential(track, jobs[w], p, st, material, settings, mode, dt, label)
+    t3 = time.perf_counter()
+    for tm in times:
+        tm.geometry += t1 - t0
+        tm.normal += t2 - t1
+        tm.tangential += t3 - t2
+    out: list[list[PatchState]] = [[] for _ in jobs]
+    for w, _p, st in plans:
+        out[w].append(st)
+    return out
+
+
+def _plan(p: Patch, previous: list[PatchState], d: float) -> PatchState:
+    """The grid of a patch: the shape of the matching previous patch if the patch fits it,
+    else the required shape + 15 %; the previous state attached for the warm starts."""
+    nx, ny, s_c = required_shape(p, d)
+    match = None
+    if previous:
+        best = min(previous, key=lambda q: abs(q.y_rail - p.y_rail))
+        if abs(best.y_rail - p.y_rail) < _MATCH_DISTANCE:
+            match = best
+    if match is not None and match.grid.nx >= nx and match.grid.ny >= ny:
+        nx, ny = match.grid.nx, match.grid.ny
+    else:
+        nx, ny = int(math.ceil(1.15 * nx)), int(math.ceil(1.15 * ny))
+        if match is not None:
+            nx, ny = max(nx, match.grid.nx), max(ny, match.grid.ny)
+    c = math.cos(p.contact_angle)
+    grid = centred_grid(nx, ny, d, s_c)
+    st = PatchState(grid=grid, y_rail=p.y_rail, x_ref=float(p.point[0]), y_r0=p.y_rail + grid.y0 * c,
+                    cos_gamma=c, contact_angle=p.contact_angle)
+    st.previous = match
+    return st
+
+
+def _gaps(track: Track, jobs: list[WheelJob], plans, d: float) -> None:
+    """Undeformed distance h (nx, ny) [m] of every planned patch in one gap-kernel launch;
+    wheel and rail table w are those of job w."""
+    from railti.kernels.gap import gap_from_rail
+
+    if not plans:
+        return
+    rows, boxes = [], [[np.inf, -np.inf, np.inf, -np.inf] for _ in jobs]
+    for w, p, st in plans:
+        g, c = st.grid, st.cos_gamma
+        x0 = st.x_ref + g.x0
+        rows.append(kernel_row(track, jobs[w].pose, (x0, g.dx, st.y_r0, g.dy * c, g.nx, g.ny), w, w))
+        b = boxes[w]
+        boxes[w] = [min(b[0], x0), max(b[1], x0 + g.nx * g.dx), min(b[2], st.y_r0),
+                    max(b[3], st.y_r0 + g.ny * g.dy * c)]
+    boxes = [tuple(b) + (0.5 * d,) if np.isfinite(b[0]) else (0.0, 1.0, 0.0, 1.0, 0.5 * d) for b in boxes]
+    tables = kernel_tables([j.wheel for j in jobs], [j.rail for j in jobs], boxes)
+    h, _normal, _partner, iters = gap_from_rail(np.stack(rows), tables)
+    for k, (w, p, st) in enumerate(plans):
+        g = st.grid
+        hk = h[k, :g.nx, :g.ny].copy()
+        failed = iters[k, :g.nx, :g.ny] < 0
+        if failed.any():
+            overlap = np.pad(np.where(failed, 1.0, hk) < 0.0, 1)
+            near = overlap[:-2, 1:-1] | overlap[2:, 1:-1] | overlap[1:-1, :-2] | overlap[1:-1, 2:]
+            if np.any(failed & near):
+                raise SolverError(f"exact contact, wheel {jobs[w].name}: the gap kernel found no wheel point "
+                                  f"along the rail normal at {int(np.sum(failed & near))} grid points next to the overlap")
+            hk[failed] = 1.0
+        st.gap = hk
+
+
+def _normal(track, job: WheelJob, p: Patch, st: PatchState, material, d: float, label: str) -> None:
+    """NORM with the approach of the state (h already includes it), warm-started from the
+    previous pressure; the grid grows while the contact area touches its edge."""
+    for _attempt in range(4):
+        initial = None
+        prev = st.previous
+        if prev is not None and prev.normal is not None:
+            initial = shift_onto(prev.normal.pressure, prev, st.grid, st.x_ref, st.y_r0, st.cos_gamma)
+            if not np.any(initial > 0):
+                initial = None
+        try:
+            sol = norm.solve_normal(st.grid, st.gap, material, approach=0.0, initial=initial)
+        except SolverError as exc:
+            raise SolverError(f"{label}exact contact, wheel {job.name}: {exc}", residual=exc.residual,
+                              iterations=exc.iterations) from exc
+        if not _on_edge(sol.contact):
+            st.normal = sol
+            return
+        nx, ny = int(math.ceil(_GROW * st.grid.nx)), int(math.ceil(_GROW * st.grid.ny))
+        s_c = st.grid.y0 + 0.5 * st.grid.ny * d
+        st.grid = centred_grid(nx, ny, d, s_c)
+        st.y_r0 = st.y_rail + st.grid.y0 * st.cos_gamma
+        _gaps(track, [job], [(0, p, st)], d)
+    raise SolverError(f"{label}exact contact, wheel {job.name}: the contact area still reaches the edge of a "
+                      f"{st.grid.nx} x {st.grid.ny} grid after growing it three times", residual=float("nan"))
+
+
+def _tangential(track, job: WheelJob, p: Patch, st: PatchState, material, settings: ExactSettings,
+                mode: str, dt: float, label: str) -> None:
+    """Creepages at the wheel point of the reference point and TANG; patch force and moment."""
+    point, _ = _slice_points(track, job.pose, np.array([p.y_wheel]), np.array([p.theta]))
+    centre = np.array([0.0, job.pose.lateral, job.pose.vertical])
+    frame = p.frame
+    creep, speed = rigid_creepage(point[0], centre, job.velocity, job.omega, *frame)
+    if not speed > 0:
+        raise InputError(f"{label}exact contact, wheel {job.name}: rolling speed {speed:g} m/s at the contact")
+    # over the reference speed: the rolling distance per step V·dt is then the same every step
+    # (the B influence kernels stay cached); the rigid slip per step c·V·dt is unchanged
+    reference = job.speed if job.speed else float(speed)
+    st.creepage, st.speed = np.asarray(creep, dtype=float) * (float(speed) / reference), reference
+    normal = st.normal
+    try:
+        if mode == "transient":
+            sol = _previous_traction(st)
+            for _ in range(settings.substeps):
+                sol = tang.solve_transient(normal, material, settings.mu, st.creepage,
+                                           dt=dt / settings.substeps, speed=st.speed, previous=sol)
+        else:
+            sol = tang.solve_steady(normal, material, settings.mu, st.creepage, speed=st.speed)
+            if mode == "settle":
+                sol = _settle(normal, material, settings, st, sol, dt / settings.substeps)
+    except SolverError as exc:
+        raise SolverError(f"{label}exact contact, wheel {job.name}: {exc}", residual=exc.residual,
+                          iterations=exc.iterations) from exc
+    st.tangential = sol
+    st.point = np.asarray(p.point, dtype=float).copy()
+    c, s = math.cos(p.contact_angle), math.sin(p.contact_angle)
+    n = np.array([0.0, -s, c])
+    st.force = np.array([sol.fx, sol.fy, normal.normal_force]) @ frame
+    st.moment = sol.mz * n
+
+
+def _previous_traction(st: PatchState):
+    """The previous step's traction of the patch on its new grid (None for a new patch)."""
+    prev = st.previous
+    if prev is None or prev.tangential is None:
+        return None
+    t = prev.tangential
+    if prev.grid == st.grid and prev.x_ref == st.x_ref and prev.y_r0 == st.y_r0:
+        return t
+    move = dict(old=prev, grid=st.grid, x_ref=st.x_ref, y_r0=st.y_r0, cos_gamma=st.cos_gamma)
+    zero = np.zeros(st.grid.shape)
+    adhesion = shift_onto(t.adhesion.astype(float), order=0, **move) > 0.5
+    slip = shift_onto(t.slip.astype(float), order=0, **move) > 0.5
+    return replace(t, grid=st.grid, px=shift_onto(t.px, **move), py=shift_onto(t.py, **move),
+                   sx=zero, sy=zero, adhesion=adhesion, slip=slip)
+
+
+def _settle(normal, material, settings, st, sol, dt_sub: float):
+    """Transient steps from a steady solution until the forces change by < _SETTLE_TOL."""
+    scale = max(settings.mu * normal.normal_force, 1e-9)
+    for _ in range(_SETTLE_STEPS):
+        nxt = tang.solve_transient(normal, material, settings.mu, st.creepage, dt=dt_sub, speed=st.speed,
+                                   previous=sol)
+        change = math.hypot(nxt.fx - sol.fx, nxt.fy - sol.fy) / scale
+        sol = nxt
+        if change < _SETTLE_TOL:
+            break
+    return sol
+
+
+# -- the contact model of the run ---------------------------------------------------------------
+
+def wheel_total(patches: list[PatchState], side: int, dy: float, dz: float, x: float) -> tuple:
+    """(force, moment about the point, point, in_contact) of one wheel in the wheelset's track
+    frame from its patches (left-type, right wheel mirrored back), the rails' offsets dy, dz [m]
+    added to the point and x [m] the wheelset's position along the frame. The point is the
+    normal-force weighted mean of the patch points; the moment collects each patch's moment
+    and the moment of its force about that point."""
+    live = [p for p in patches if p.normal is not None and p.normal.n_contact > 0]
+    if not live:
+        return np.zeros(3), np.zeros(3), np.zeros(3), False
+    weights = np.array([p.normal_force for p in live])
+    point = np.sum([w * p.point for w, p in zip(weights, live)], axis=0) / np.sum(weights)
+    force = np.sum([p.force for p in live], axis=0)
+    moment = np.sum([p.moment + np.cross(p.point - point, p.force) for p in live], axis=0)
+    if side == 1:
+        force, moment, point = force * MIRROR, moment * MIRROR_AXIAL, point * MIRROR
+    return force, moment, point + np.array([x, dy, dz]), True
+
+
+class ExactContact:
+    """The run's contact model with exact contact on ``settings.wheelsets`` (module docstring).
+
+    ``tabulated``: the run's :class:`TabulatedContact` (its rails and surface providers are
+    used for the exact wheels too); ``track``: the wheel/rail pair; ``dt`` [s] the time step;
+    ``wheel_names`` (2 nw,) for messages. The public interface is that of TabulatedContact
+    (``evaluate``, ``last``, ``times``, ``table``) plus :meth:`evaluate_step`.
+    """
+
+    def __init__(self, tabulated: TabulatedContact, track: Track, settings: ExactSettings, dt: float,
+                 wheel_names: list[str]):
+        if not dt > 0:
+            raise InputError(f"exact contact: time step must be > 0 s, got {dt!r}")
+        self.tabulated = tabulated
+        self.table = tabulated.table
+        self.material = tabulated.material
+        self.track = track
+        self.settings = settings
+        self.dt = float(dt)
+        self.wheel_names = list(wheel_names)
+        self.reset()
+
+    # the stage times are the table's (exact stages added to them)
+    @property
+    def times(self):
+        return self.tabulated.times
+
+    @times.setter
+    def times(self, value) -> None:
+        self.tabulated.times = value
+
+    @property
+    def last(self):
+        return self._last if self._last is not None else self.tabulated.last
+
+    def reset(self) -> None:
+        """Forget the traction history and the correction (a run starts afresh)."""
+        self.state: dict[tuple[int, int], list[PatchState]] = {}
+        self.exact: dict[tuple[int, int], WheelExact] = {}
+        self.correction: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self.lifted: dict[tuple[int, int], bool] = {}
+        self.exact_times = StageTimes()
+        self._last = None
+
+    def evaluate(self, kin: WheelsetKinematics) -> ContactForces:
+        """Stage forces: the table's, with the held correction on the exact wheels."""
+        self._last = None
+        f = self.tabulated.evaluate(kin)
+        for (i, c), (dF, dM) in self.correction.items():
+            if i >= f.force.shape[0]:
+                continue
+            if self.lifted.get((i, c)) or not f.in_contact[i, c]:
+                f.force[i, c] = 0.0
+                f.moment[i, c] = 0.0
+            else:
+                f.force[i, c] += dF
+                f.moment[i, c] += dM
+        return f
+
+    def evaluate_step(self, kin: WheelsetKinematics, step: int) -> ContactForces:
+        """End-of-step forces: the exact ones on the exact wheels (they load the rails and are
+        the next first RK4 stage), the table's elsewhere; updates the held correction. Step 0
+        resets the traction history and starts each patch in (settled) steady rolling."""
+        if step == 0:
+            self.reset()
+        f = self.tabulated.evaluate(kin)
+        detail = self.tabulated.last
+        rails = self.tabulated.rails(kin.time, kin) if self.tabulated.rails is not None \
+            else RailInputs.zero(kin.position.shape[0])
+        keys = [(i, c) for i in self.settings.wheelsets if i < kin.position.shape[0] for c in (0, 1)]
+        jobs = [self._job(kin, rails, i, c) for i, c in keys]
+        label = f"step {step} (t = {kin.time:.6g} s): "
+        solved = solve_exact_wheels(self.track, self.material, jobs, self.settings,
+                                    mode="settle" if step == 0 else "transient", dt=self.dt,
+                                    times=(self.tabulated.times, self.exact_times), label=label)
+        self.exact_times.calls += 1
+        normal, a, b, p0 = (detail.normal.copy(), detail.a.copy(), detail.b.copy(), detail.p0.copy())
+        gamma, y_rail, in_contact = detail.contact_angle.copy(), detail.y_rail.copy(), detail.in_contact.copy()
+        tangential, approach = detail.tangential.copy(), detail.approach.copy()
+        for (i, c), patches in zip(keys, solved):
+            for p in patches:
+                p.previous = None    # only the last step is kept
+            self.state[(i, c)] = patches
+            force, moment, point, touching = wheel_total(patches, c, float(rails.dy[i, c]),
+                                                         float(rails.dz[i, c]), float(kin.position[i, 0]))
+            creep = self._creepage(patches, c, kin.speed, f.creepage[i, c])
+            self.exact[(i, c)] = WheelExact(patches, force, moment, point, creep, touching)
+            # correction about the table's contact point
+            dM = moment + np.cross(point - f.point[i, c], force) - f.moment[i, c]
+            self.correction[(i, c)] = (force - f.force[i, c], dM)
+            self.lifted[(i, c)] = not touching
+            f.force[i, c], f.moment[i, c], f.point[i, c] = force, moment, point if touching else f.point[i, c]
+            f.creepage[i, c], f.in_contact[i, c] = creep, touching
+            live = [p for p in patches if p.normal is not None and p.normal.n_contact > 0]
+            normal[i, c] = sum(p.normal_force for p in live)
+            f.normal[i, c] = normal[i, c]
+            in_contact[i, c] = touching
+            if live:
+                main = max(live, key=lambda p: p.normal_force)
+                sol = main.normal
+                a[i, c] = 0.5 * sol.grid.dx * np.count_nonzero(sol.contact.any(axis=1))
+                b[i, c] = 0.5 * sol.grid.dy * np.count_nonzero(sol.contact.any(axis=0))
+                p0[i, c] = max(p.normal.pmax for p in live)
+                gamma[i, c], y_rail[i, c] = main.contact_angle, main.y_rail
+                t = main.tangential
+                tangential[i, c] = (t.fx, t.fy, t.mz) if t is not None else 0.0
+            else:
+                a[i, c] = b[i, c] = p0[i, c] = 0.0
+                tangential[i, c] = 0.0
+        self._last = replace(detail, normal=normal, approach=approach, a=a, b=b, p0=p0, contact_angle=gamma,
+                             y_rail=y_rail, in_contact=in_contact, tangential=tangential)
+        return f
+
+    def _job(self, kin: WheelsetKinematics, rails: RailInputs, i: int, c: int) -> WheelJob:
+        """The left-type problem of wheel c of wheelset i (see the module docstring)."""
+        pose = Pose(float(kin.position[i, 1] - rails.dy[i, c]), float(kin.position[i, 2] - rails.dz[i, c]),
+                    float(kin.angles[i, 0]), float(kin.angles[i, 2]))
+        velocity = kin.velocity_abs[i] - np.array([0.0, rails.vy[i, c], rails.vz[i, c]])
+        omega = kin.omega[i].copy()
+        if c == 1:
+            pose, velocity, omega = pose.mirrored(), velocity * MIRROR, omega * MIRROR_AXIAL
+        side = 1.0 if c == 0 else -1.0
+        tab = self.tabulated
+        lam0 = float(kin.station[i] + kin.position[i, 0])
+        wheel = _WheelSamples(self.track.wheel, tab.wheel_irregularity, float(kin.angles[i, 1]), i, side)
+        rail = _RailSamples(self.track.rail, tab.rail_irregularity, lam0, side)
+        return WheelJob(pose=pose, velocity=velocity, omega=omega, wheel=wheel, rail=rail,
+                        previous=self.state.get((i, c), []), name=self.wheel_names[2 * i + c],
+                        speed=float(kin.speed))
+
+    @staticmethod
+    def _creepage(patches: list[PatchState], c: int, V: float, fallback: np.ndarray) -> np.ndarray:
+        """Creepage of the main patch over the reference speed V in the table's convention
+        (the mirrored right wheel's η and φ change sign); the table's where lifted off."""
+        live = [p for p in patches if p.normal is not None and p.normal.n_contact > 0]
+        if not live:
+            return fallback
+        main = max(live, key=lambda p: p.normal_force)
+        creep = main.creepage * main.speed / V      # main.speed is V already in a run
+        return creep * (np.array([1.0, -1.0, -1.0]) if c == 1 else 1.0)
