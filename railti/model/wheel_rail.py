@@ -284,6 +284,13 @@ def contact_locus(track: Track, pose: Pose, y_w: np.ndarray,
     active = np.flatnonzero((start >= rail.lo) & (start <= rail.hi))
     (c10, c12), (c20, c22) = C[1, [0, 2]], C[2, [0, 2]]
     for _ in range(30):
+        if active.size <= _SCALAR_TAIL:
+            # a few slices (left): the same iteration in Python floats (no array overhead)
+            for k in active:
+                theta_k = _locus_point(track, pose, float(y_w[k]), float(theta[k]))[0]
+                if math.isfinite(theta_k):
+                    theta[k], converged[k] = theta_k, True
+            break
         Ra, th = R[active], theta[active]
         Rc, Rs = Ra * np.cos(th), Ra * np.sin(th)
         z1, z2 = rail(c10 * Rs - c12 * Rc + y_lat[active], value=False)
@@ -301,13 +308,6 @@ def contact_locus(track: Track, pose: Pose, y_w: np.ndarray,
         theta[active] = np.where(ok, th + step, th)
         converged[active[small]] = True
         active = active[ok & ~small]
-        if active.size <= _SCALAR_TAIL:
-            # the last few slices: the same iteration in Python floats (no array overhead)
-            for k in active:
-                theta_k = _locus_point(track, pose, float(y_w[k]), float(theta[k]))[0]
-                if math.isfinite(theta_k):
-                    theta[k], converged[k] = theta_k, True
-            break
     p, _R = _slice_points(track, replace(pose, vertical=0.0), y_w, theta, R)
     y_r = p[..., 1] - track.rail_origin
     gap = np.where(converged, p[..., 2] + rail(y_r)[0], np.nan)
