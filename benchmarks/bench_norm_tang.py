@@ -6,7 +6,8 @@ rolling TANG at ξ = 1e-3, μ = 0.3 (Fx ≈ 0.47 μFn, mid-curve); wall time per
 warm-up solve (JIT and kernel spectra excluded; their set-up time is listed separately),
 median and minimum of several repeats (the machine is shared), iterations, and the scaling exponent from 64² to 256². Baseline in
 the same run: a dense NORM (Cholesky + scipy.optimize.nnls on the same LCP) where it fits,
-and the direct O(N²) Taichi sum against the FFT for one influence mat-vec.
+and the direct O(N²) Taichi sum against the FFT for one influence mat-vec. Last, one vehicle
+time step on a small grid (24² by default): warm-started NORM + one transient TANG step.
 
     .venv/bin/python benchmarks/bench_norm_tang.py [--sizes 32 64 128] [--tang-max 256]
 
@@ -63,6 +64,39 @@ def dense_norm(grid, h, approach):
     return p
 
 
+def small_step(n: int, steps: int = 40) -> dict:
+    """One vehicle time step's exact contact on a small grid, as the simulation calls it: NORM
+    with the force prescribed warm-started from the last pressure (the force varying by 1 %),
+    then one transient TANG step from the last tractions (ξ = 1e-3, V = 20 m/s, dq = dx/2).
+    Median per step after 30 warm-up steps, CPU time of the process (robust on a shared
+    machine: the solvers run on one thread at this size) and wall time."""
+    from railti.model.contact.tang import solve_transient
+
+    hz = hertz.solve_force(CURVATURE, CURVATURE, FORCE, MATERIAL)
+    grid = Grid.hertzian(hz.a, hz.b, n, n, 1.2)
+    h = grid.quadratic_gap(CURVATURE, CURVATURE)
+    speed = 20.0
+    dt = 0.5 * grid.dx / speed
+    normal = tang = None
+    cpu_n, cpu_t, wall = [], [], []
+    for k in range(30 + steps):
+        c0, w0 = time.process_time(), time.perf_counter()
+        normal = solve_normal(grid, h, MATERIAL, force=FORCE * (1 + 0.01 * np.sin(0.3 * k)),
+                              initial=None if normal is None else normal.pressure)
+        c1 = time.process_time()
+        tang = solve_transient(normal, MATERIAL, MU, (XI, 0.0, 0.0), dt=dt, speed=speed, previous=tang)
+        c2, w2 = time.process_time(), time.perf_counter()
+        if k >= 30:
+            cpu_n.append(c1 - c0)
+            cpu_t.append(c2 - c1)
+            wall.append(w2 - w0)
+    return {"n": n, "elements": n * n, "n_contact": normal.n_contact, "n_adhesion": tang.n_adhesion,
+            "norm_cpu_us": statistics.median(cpu_n) * 1e6, "tang_cpu_us": statistics.median(cpu_t) * 1e6,
+            "wall_us": statistics.median(wall) * 1e6, "norm_iterations": normal.iterations,
+            "tang_newton": tang.iterations, "tang_linear_iterations": tang.linear_iterations,
+            "dq_m": speed * dt, "fx_over_mu_fn": tang.fx / (MU * normal.normal_force)}
+
+
 def slope(sizes, times):
     n = np.asarray(sizes, dtype=float) ** 2
     return float(np.polyfit(np.log(n), np.log(times), 1)[0])
@@ -76,6 +110,8 @@ def main(argv=None):
     parser.add_argument("--direct-max", type=int, default=128,
                         help="largest grid for the direct-sum (Taichi, O(N²)) mat-vec")
     parser.add_argument("--name", default="bench_norm_tang", help="results/<name>.json")
+    parser.add_argument("--step-grid", type=int, default=24,
+                        help="grid of the per-time-step row (warm NORM + transient TANG); 0: skip")
     args = parser.parse_args(argv)
 
     hz = hertz.solve_force(CURVATURE, CURVATURE, FORCE, MATERIAL)
@@ -112,6 +148,13 @@ def main(argv=None):
         rows.append(row)
         print(_line(row), flush=True)
 
+    step = small_step(args.step_grid) if args.step_grid else None
+    if step:
+        print(f"{step['n']:>4}² time step (warm NORM + transient TANG, CPU time): NORM "
+              f"{step['norm_cpu_us']:.0f} µs ({step['norm_iterations']} it), TANG "
+              f"{step['tang_cpu_us']:.0f} µs ({step['tang_newton']} Newton, "
+              f"{step['tang_linear_iterations']} GMRES); wall {step['wall_us']:.0f} µs", flush=True)
+
     fit = {}
     mid = [r for r in rows if 64 <= r["n"] <= 256]
     if len(mid) >= 2:
@@ -120,7 +163,7 @@ def main(argv=None):
         if len(tm) >= 2:
             fit["tang_exponent_64_256"] = slope([r["n"] for r in tm], [r["tang_s"] for r in tm])
     out = write_json(args.name, {
-        "rows": rows, "fit": fit, "threads": thread_count(),
+        "rows": rows, "fit": fit, "time_step": step, "threads": thread_count(),
         "problem": {"force_N": FORCE, "curvature_1_m": CURVATURE, "xi": XI, "mu": MU,
                     "grid_scale": 1.1, "material": "steel E=210 GPa nu=0.28"}})
     print("fit:", ", ".join(f"{k} = {v:.2f}" for k, v in fit.items()))
