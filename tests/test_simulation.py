@@ -113,8 +113,8 @@ def test_staggered_limit_matches_direct_time_stepping():
 
 
 def test_tabulated_contact_agrees_with_the_contact_search():
-    # The table method (first-touch point, roll as a linear perturbation) against the full
-    # contact search of railti.model.wheelset_forces at the same pose (tested against
+    # The table method (a tread shift: one patch per wheel; roll as a linear perturbation;
+    # two-point contact and yaw in test_track_contact.py) against the full contact search of railti.model.wheelset_forces at the same pose (tested against
     # CONTACT): normal forces within 0.5 % for a 2 mm shift, 80 µm overlap, and with 0.2 mrad
     # of extra roll (the left wheel then lifts off in both). Creepages: exact kinematics at the
     # table's contact point against wheel_rail.patch_creepage at that point.

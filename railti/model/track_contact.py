@@ -25,7 +25,7 @@ displacement of the wheelset from that configuration (Δz = z − Δz_s − z_t,
 contact point at (0, e, −h) from the centre moves by Δφ (0, h, e) + (0, 0, Δz)):
 
     δ_k = −[Δz cos γ + Δφ (e cos γ − s h sin γ)] − g_k + ½ ψ² sin γ L
-          + cos γ (N_irr(x_k, y_r) + R_irr(α_k)),        L = R tan γ − s e,
+          + cos γ (N_irr(x_k, y_r) + R_irr(α_k)),        L ≈ R tan γ − s e (below),
 
 with the rail height irregularity N_irr at the patch's contact point and the wheel
 out-of-roundness R_irr at the wheel angle α_k = θ − π/2 + x_lead/R of the contact (θ the pitch
@@ -34,13 +34,16 @@ is continuous. Normal force N_k = c_N δ_k^{3/2} (δ_k > 0; otherwise no force).
 
 Yaw ψ (the table is for ψ = 0): the wheel circle through the contact, yawed, touches the
 (straight) rail where its tangent lies in the rail's tangent plane, at the angle
-θ_c = s ψ tan γ from its lowest point (first order; :func:`railti.model.wheel_rail.contact_locus`
-solves it exactly), so the contact point lies x_c = s ψ L ahead of the wheelset centre: the
+θ_c = s ψ tan γ / (1 + s φ tan γ) from its lowest point (first order in ψ and the roll φ;
+:func:`railti.model.wheel_rail.contact_locus` solves it exactly), so the contact point lies
+x_c = s ψ L ahead of the wheelset centre, L = R tan γ / (1 + s φ tan γ) − s e (the
+roll matters: L is a small difference on a flange, e.g. 0.68 − 0.71 m at 8 mm): the
 yawed axle carries the wheel by −s ψ e, and the contact leads the wheel's own centre by
-s ψ R tan γ (a flange contact, tan γ ≫ e/R, leads the axle). Minimising the gap over θ also
-closes it by R tan²γ ψ²/2 while the yawed axle's narrower track (e cos ψ) opens it by
-e tan γ ψ²/2: the ½ ψ² sin γ L term of δ_k (≈ 5 µm at 5 mrad on a flange, negligible on the
-tread). x_c enters the creepages (the rigid slip at the shifted point), the point of the
+s ψ R tan γ (it leads the axle where R tan γ > e: flange angles above ~57° here). Minimising
+the gap over θ also closes it by R tan²γ ψ²/2 while the yawed axle's narrower track
+(e cos ψ) opens it by e tan γ ψ²/2: the ½ ψ² sin γ L term of δ_k (−10 µm at 10 mrad on the
+S1002 flange at 11.5 mm, where L ≈ −0.3 m; negligible on the tread, sin γ ≈ 0.02).
+x_c enters the creepages (the rigid slip at the shifted point), the point of the
 force and the rail irregularity seen by the patch.
 
 Where two minima of the rigid gap are separated by a low saddle (S1002 on UIC60 1:40 near the
@@ -53,7 +56,7 @@ the prominence goes to 0) thereby loses its force continuously.
 
 Per wheel, the forces and moments of its patches are summed, the moments transferred to the
 wheel's contact point: the mean of its patches' points weighted by their vertical loads
-N_k cos γ_k (the first-touch patch's point when lifted off).
+N_k cos γ_k (the point of the patch closest to touching when lifted off).
 
 Limitation: the contact sees the rail irregularity at its centre only (no contact filter over
 the patch); the lateral and vertical shifts of the contact point by yaw (second order) are
@@ -110,9 +113,9 @@ _PY, _PZ, _GAMMA, _R, _YR, _YW, _CN, _CA, _CB, _GAP, _CAP, _LEAD = (
 
 @dataclass(frozen=True)
 class ContactTable:
-    """Rigid contact geometry over the lateral shifts (n,) [m], increasing, not evenly spaced
-    (see :func:`build_table`):
-    roll (n,) [rad], vertical (n,) centre height [m]; ``patches`` (n, 2, N_PATCHES, len(_COLS))
+    """Rigid contact geometry over the lateral shifts (n,) [m] (increasing, not evenly spaced:
+    see :func:`build_table`): roll (n,) [rad], vertical (n,) centre height [m]; ``patches``
+    (n, 2, N_PATCHES, len(_COLS))
     with the per-patch columns of ``_COLS`` (point_y signed in the track frame, point_z, γ,
     R [m], y_rail, y_wheel profile coordinates [m], A, B [1/m], c_N [N/m^1.5], c_a, c_b
     [m^0.5], gap g_k and cap [m] along the normal, lead R tan γ [m]); an empty slot has the
@@ -127,15 +130,16 @@ class ContactTable:
 
     def __post_init__(self):
         n, P, m = self.lateral.size, self.patches.shape[2], len(_COLS)
+        if self.patches.shape != (n, 2, N_PATCHES, m):
+            raise InputError(f"contact table: patches must have shape {(n, 2, N_PATCHES, m)}, got {self.patches.shape}")
         # one row per (node, wheel): roll, vertical, then the patch columns; and its increment
         node = np.concatenate([np.repeat(self.roll[:, None, None], 2, axis=1),
                                np.repeat(self.vertical[:, None, None], 2, axis=1),
                                self.patches.reshape(n, 2, P * m)], axis=2).reshape(2 * n, 2 + P * m)
-        diff = np.zeros_like(node)
-        diff[:-2] = node[2:] - node[:-2]
+        slope = np.zeros_like(node)         # per unit shift, towards the next node
+        slope[:-2] = (node[2:] - node[:-2]) / np.repeat(np.diff(self.lateral), 2)[:, None]
         object.__setattr__(self, "_node", node)
-        object.__setattr__(self, "_diff", diff)
-        object.__setattr__(self, "_inverse_step", 1.0 / np.diff(self.lateral))
+        object.__setattr__(self, "_slope", slope)
 
     @property
     def wheel(self) -> np.ndarray:
@@ -154,16 +158,14 @@ class ContactTable:
     def lookup(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Linear interpolation at shifts y (nw, 2) (each wheel its own): (roll (nw, 2),
         vertical (nw, 2), patch columns (nw, 2, N_PATCHES, m), inside (nw, 2) bool: y within
-        the table)."""
+        the table; outside, the end values)."""
         lat = self.lateral
-        k = np.minimum(np.maximum(np.searchsorted(lat, y) - 1, 0), lat.size - 2)
-        u = (y - lat[k]) * self._inverse_step[k]
-        inside = (y >= lat[0]) & (y <= lat[-1])
-        w = np.minimum(np.maximum(u, 0.0), 1.0)
-        row = 2 * k + (0, 1)
-        vals = self._node[row] + w[..., None] * self._diff[row]
+        yc = np.minimum(np.maximum(y, lat[0]), lat[-1])
+        k = np.maximum(np.searchsorted(lat, yc) - 1, 0)
+        row = 2 * k + _WHEEL_INDEX
+        vals = self._node[row] + (yc - lat[k])[..., None] * self._slope[row]
         return (vals[..., 0], vals[..., 1], vals[..., 2:].reshape(y.shape + (self.patches.shape[2], len(_COLS))),
-                inside)
+                yc == y)
 
 
 _TABLE_CACHE: dict = {}
@@ -406,7 +408,7 @@ class StageTimes:
 
 
 _S3 = SIDES[None, :, None]                     # side sign per (wheelset, wheel, patch)
-_DETAIL = 12                                   # columns gathered for the dominant patch
+_WHEEL_INDEX = np.arange(2)
 
 
 class TabulatedContact:
@@ -437,7 +439,34 @@ class TabulatedContact:
         self.rail_irregularity = rail_irregularity
         self.wheel_irregularity = wheel_irregularity
         self.times = StageTimes()
-        self.last: ContactDetail | None = None
+        self._last: ContactDetail | None = None
+        self._pending: tuple | None = None
+        self._index = None
+
+    @property
+    def last(self) -> ContactDetail | None:
+        """The :class:`ContactDetail` of the last evaluation (built when first asked for: the
+        intermediate Runge–Kutta stages never are)."""
+        if self._last is None and self._pending is not None:
+            self._last = self._detail(*self._pending)
+        return self._last
+
+    @last.setter
+    def last(self, value: ContactDetail | None) -> None:
+        self._last, self._pending = value, None
+
+    @staticmethod
+    def _detail(forces, pick, pk, normal, approach, in_contact, depth, p0, gamma, inside) -> ContactDetail:
+        # equivalent approach 3N / (2 dN/dδ), dN_k/dδ_k = 3N_k / (2δ_k)
+        stiff = np.divide(normal, depth, out=np.zeros_like(normal), where=in_contact).sum(axis=-1)
+        any_on = forces.in_contact
+        eq = np.where(any_on, forces.normal / np.where(any_on, stiff, 1.0), approach.max(axis=-1))
+        return ContactDetail(
+            normal=forces.normal, approach=eq, a=pick[..., 0], b=pick[..., 1], p0=p0.max(axis=-1),
+            contact_angle=pick[..., 2], y_rail=pick[..., 3], in_contact=any_on, inside=inside,
+            tangential=pick[..., 7:10], patch_normal=normal, patch_approach=approach, patch_p0=p0,
+            patch_contact_angle=gamma, patch_in_contact=in_contact, patch_point=pk[..., 10:13],
+            patch_creepage=pk[..., 4:7], patch_tangential=pk[..., 7:10])
 
     def evaluate(self, kin: WheelsetKinematics) -> ContactForces:
         t0 = time.perf_counter()
@@ -459,56 +488,51 @@ class TabulatedContact:
         d_z = (pos[:, 2:3] - rails.dz - z_t)[..., None]
         d_roll = (ang[:, 0:1] - roll_t)[..., None]
         psi = ang[:, 2, None, None]
-        lead = c[..., _LEAD] - s * arm                      # L = R tan γ − s e
+        # L = R tan γ / (cos φ + s tan γ sin φ) − s e (the roll tilts the circle's tangent)
+        lead = c[..., _LEAD] / (1.0 + ang[:, 0, None, None] * ssg / cg) - s * arm
         x_c = (s * psi) * lead
         approach = (0.5 * psi * psi) * sg * lead - d_z * cg - d_roll * (arm * cg + ssg * rel_z) - c[..., _GAP]
         if self.rail_irregularity is not None or self.wheel_irregularity is not None:
-            approach = approach + cg * self._surfaces(kin, c, x_c, approach.shape)
+            approach = approach + cg * self._surfaces(kin, c, x_c)
         approach = np.minimum(approach, c[..., _CAP])
         in_contact = approach > 0.0
         depth = np.maximum(approach, 0.0)
 
-        # rigid slip of the wheel at each contact point, relative to the rail surface
+        # per patch: a, b, γ, y_rail, creepage (4:7), tangential (7:10), point (10:13)
+        pk = np.empty((nw, 2, P, 13))
+        pk[..., 2] = gamma
+        pk[..., 3] = c[..., _YR]
+        # rigid slip of the wheel at each contact point relative to the rail surface, over V
         rel_z = rel_z + d_roll * arm
-        w = kin.omega[:, None, None, :]
-        wx, wy, wz = w[..., 0], w[..., 1], w[..., 2]
-        va = kin.velocity_abs
-        slip_x = va[:, 0, None, None] + wy * rel_z - wz * arm
+        om, va, inv_v = kin.omega, kin.velocity_abs, 1.0 / V
+        wx, wy, wz = om[:, 0, None, None], om[:, 1, None, None], om[:, 2, None, None]
         slip_y = (va[:, 1:2] - rails.vy)[..., None] + wz * x_c - wx * rel_z
         slip_z = (va[:, 2:3] - rails.vz)[..., None] + wx * arm - wy * x_c
-        creepage = np.stack([slip_x, slip_y * cg + slip_z * ssg, wz * cg - wy * ssg], axis=-1) / V
+        pk[..., 4] = (va[:, 0, None, None] + wy * rel_z - wz * arm) * inv_v
+        pk[..., 5] = (slip_y * cg + slip_z * ssg) * inv_v
+        pk[..., 6] = (wz * cg - wy * ssg) * inv_v
+        pk[..., 10] = pos[:, 0, None, None] + x_c
+        pk[..., 11] = pos[:, 1, None, None] + arm
+        pk[..., 12] = pos[:, 2, None, None] + rel_z
         t1 = time.perf_counter()
 
         sqrt_d = np.sqrt(depth)
         normal = c[..., _CN] * depth * sqrt_d
-        a, b = c[..., _CA] * sqrt_d, c[..., _CB] * sqrt_d
+        a = np.multiply(c[..., _CA], sqrt_d, out=pk[..., 0])
+        b = np.multiply(c[..., _CB], sqrt_d, out=pk[..., 1])
         p0 = (1.5 / math.pi) * normal / np.where(in_contact, a * b, 1.0)
         t2 = time.perf_counter()
 
-        tang = np.zeros((nw, 2, P, 3))
+        flat = pk.reshape(-1, 13)
+        flat[:, 7:10] = 0.0
         on = np.flatnonzero(in_contact)
         if on.size:
-            tang.reshape(-1, 3)[on] = self._tangential(a.ravel()[on], b.ravel()[on], normal.ravel()[on],
-                                                      creepage.reshape(-1, 3)[on], V)
+            flat[on, 7:10] = self._tangential(flat[on, 0], flat[on, 1], normal.ravel()[on], flat[on, 4:7], V)
         t3 = time.perf_counter()
 
-        point = np.empty((nw, 2, P, 3))
-        point[..., 0] = pos[:, 0, None, None] + x_c
-        point[..., 1] = pos[:, 1, None, None] + arm
-        point[..., 2] = pos[:, 2, None, None] + rel_z
-        force = np.empty((nw, 2, P, 3))
-        force[..., 0] = tang[..., 0]
-        force[..., 1] = tang[..., 1] * cg - normal * ssg
-        force[..., 2] = tang[..., 1] * ssg + normal * cg
-        moment = tang[..., 2:3] * np.stack([np.zeros_like(cg), -ssg, cg], axis=-1)
-        forces, detail = self._per_wheel(normal, approach, in_contact, depth, cg, point, force, moment,
-                                         np.stack([a, b, gamma, c[..., _YR]], axis=-1), creepage, tang)
-        self.last = ContactDetail(
-            normal=detail["normal"], approach=detail["approach"], a=detail["a"], b=detail["b"],
-            p0=p0.max(axis=-1), contact_angle=detail["gamma"], y_rail=detail["y_rail"],
-            in_contact=forces.in_contact, inside=inside, tangential=detail["tangential"],
-            patch_normal=normal, patch_approach=approach, patch_p0=p0, patch_contact_angle=gamma,
-            patch_in_contact=in_contact, patch_point=point, patch_creepage=creepage, patch_tangential=tang)
+        forces, pick = self._per_wheel(pk, normal, approach, in_contact, cg, ssg)
+        self._pending = (forces, pick, pk, normal, approach, in_contact, depth, p0, gamma, inside)
+        self._last = None
         tm = self.times
         tm.geometry += (t1 - t0) + (time.perf_counter() - t3)
         tm.normal += t2 - t1
@@ -516,48 +540,51 @@ class TabulatedContact:
         tm.calls += 1
         return forces
 
-    def _surfaces(self, kin: WheelsetKinematics, c: np.ndarray, x_c: np.ndarray, shape) -> np.ndarray:
+    def _surfaces(self, kin: WheelsetKinematics, c: np.ndarray, x_c: np.ndarray) -> np.ndarray:
         """Vertical surface irregularity N_irr + R_irr [m] at each patch (nw, 2, P)."""
-        nw = shape[0]
-        out = np.zeros(shape)
-        side = np.broadcast_to(_S3, shape)
+        shape = x_c.shape
+        if self._index is None or self._index[0].shape != shape:
+            self._index = (np.broadcast_to(_S3, shape), np.broadcast_to(np.arange(shape[0])[:, None, None], shape))
+        side, wheelset = self._index
+        out = 0.0
         if self.rail_irregularity is not None:
-            x = (kin.station + kin.position[:, 0])[:, None, None] + x_c
-            out = out + self.rail_irregularity(x, c[..., _YR], side)
+            out = self.rail_irregularity((kin.station + kin.position[:, 0])[:, None, None] + x_c, c[..., _YR], side)
         if self.wheel_irregularity is not None:
             alpha = (kin.angles[:, 1] - 0.5 * math.pi)[:, None, None] + x_c / c[..., _R]
-            out = out + self.wheel_irregularity(alpha, np.broadcast_to(np.arange(nw)[:, None, None], shape), side)
+            out = out + self.wheel_irregularity(alpha, wheelset, side)
         return out
 
     @staticmethod
-    def _per_wheel(normal, approach, in_contact, depth, cg, point, force, moment, cols, creepage, tang):
-        """Sum the patches of each wheel: ContactForces at the wheel's contact point and the
-        per-wheel detail (dominant patch: largest normal force, or largest approach when
-        lifted off)."""
-        total = normal.sum(axis=-1)
+    def _per_wheel(pk, normal, approach, in_contact, cg, ssg) -> tuple[ContactForces, np.ndarray]:
+        """Sum the two patches of each wheel: ContactForces at the wheel's contact point (the
+        patches' points weighted by their vertical loads N cos γ; the dominant patch's when
+        lifted off), and the dominant patch's row of ``pk`` (nw, 2, 13) (largest normal force,
+        or largest approach when lifted off)."""
+        tang, point = pk[..., 7:10], pk[..., 10:13]
         key = np.where(in_contact, normal, approach - 1.0)
-        dom = np.argmax(key, axis=-1)[..., None, None]
-        packed = np.concatenate([cols, creepage, tang, point], axis=-1)
-        pick = np.take_along_axis(packed, dom, axis=2)[:, :, 0]
+        second = key[..., 1] > key[..., 0]                   # patch 1 dominant
+        pick = np.where(second[..., None], pk[:, :, 1], pk[:, :, 0])
+        force = np.empty(point.shape)
+        force[..., 0] = tang[..., 0]
+        force[..., 1] = tang[..., 1] * cg - normal * ssg
+        force[..., 2] = tang[..., 1] * ssg + normal * cg
         weight = normal * cg
-        wsum = weight.sum(axis=-1)
+        wsum = weight[..., 0] + weight[..., 1]
         on = wsum > 0.0
-        ref = np.where(on[..., None], np.einsum("ijk,ijkl->ijl", weight, point) / np.where(on, wsum, 1.0)[..., None],
-                       pick[..., 10:13])
-        arm = point - ref[:, :, None, :]
-        transfer = np.empty_like(force)
-        transfer[..., 0] = arm[..., 1] * force[..., 2] - arm[..., 2] * force[..., 1]
-        transfer[..., 1] = arm[..., 2] * force[..., 0] - arm[..., 0] * force[..., 2]
-        transfer[..., 2] = arm[..., 0] * force[..., 1] - arm[..., 1] * force[..., 0]
-        any_on = in_contact.any(axis=-1)
-        # 3N / (2 dN/dδ) with dN_k/dδ_k = 3N_k / (2δ_k)
-        stiff = np.where(in_contact, normal / np.where(in_contact, depth, 1.0), 0.0).sum(axis=-1)
-        eq = np.where(any_on, total / np.where(any_on, stiff, 1.0), approach.max(axis=-1))
-        forces = ContactForces(force=force.sum(axis=2), moment=(moment + transfer).sum(axis=2), point=ref,
-                               normal=total, creepage=pick[..., 4:7], in_contact=any_on)
-        detail = {"normal": total, "approach": eq, "a": pick[..., 0], "b": pick[..., 1], "gamma": pick[..., 2],
-                  "y_rail": pick[..., 3], "tangential": pick[..., 7:10]}
-        return forces, detail
+        # reference point p0 + t (p1 − p0); the moments of the patch forces about it sum to
+        # (p1 − p0) × [(1 − t) F1 − t F0]
+        t = np.where(on, weight[..., 1] / np.where(on, wsum, 1.0), second)[..., None]
+        p0, d = point[:, :, 0], point[:, :, 1] - point[:, :, 0]
+        f0, f1 = force[:, :, 0], force[:, :, 1]
+        g = f1 - t * (f0 + f1)
+        moment = np.empty(d.shape)
+        mz0, mz1 = tang[:, :, 0, 2], tang[:, :, 1, 2]
+        moment[..., 0] = d[..., 1] * g[..., 2] - d[..., 2] * g[..., 1]
+        moment[..., 1] = d[..., 2] * g[..., 0] - d[..., 0] * g[..., 2] - (mz0 * ssg[..., 0] + mz1 * ssg[..., 1])
+        moment[..., 2] = d[..., 0] * g[..., 1] - d[..., 1] * g[..., 0] + (mz0 * cg[..., 0] + mz1 * cg[..., 1])
+        total = normal[..., 0] + normal[..., 1]
+        return ContactForces(force=f0 + f1, moment=moment, point=p0 + t * d, normal=total, creepage=pick[..., 4:7],
+                             in_contact=in_contact[..., 0] | in_contact[..., 1]), pick
 
     def _tangential(self, a, b, normal, creepage, V) -> np.ndarray:
         """(m, 3) Fx, Fy [N], Mz [N m] of m patches in their contact frames."""

@@ -1,0 +1,249 @@
+"""Two-point contact and yaw in the contact table of `railti run` (railti.model.track_contact).
+
+Reference values come from the contact search of railti.model.wheel_rail / wheelset_forces
+(search_contacts, solve_wheelset with Hertz + FASTSIM, tested against CONTACT), which solves
+the rigid gap of the wheel at the pose given, yaw included, with no table: an independent path.
+The profiles are the default S1002 / UIC60 1:40 of `railti run`; on them the first contact
+jumps from the tread to the flange root near 3.78 mm and to the flange near 6.37 mm.
+"""
+
+import numpy as np
+import pytest
+
+from railti.io.scenario_file import parse_scenario_text
+from railti.model.rigid_body import rotation_zxy
+from railti.model.simulation import Simulation
+from railti.model.track_contact import TabulatedContact
+from railti.model.vehicle import WheelsetKinematics
+from railti.model.wheel_rail import Motion, Pose, hertz_stiffness, patch_creepage, search_contacts
+from railti.model.wheelset_forces import ContactSettings, solve_wheelset
+
+V = 30.0
+SCENARIO = """
+[vehicle]
+speed = 30.0
+[track]
+[[track.layout]]
+type = "tangent"
+length = 60.0
+[track.flexible]
+enabled = false
+[run]
+distance = 1.0
+time_step = 1.0e-4
+"""
+
+
+@pytest.fixture(scope="module")
+def setup():
+    sim = Simulation(parse_scenario_text(SCENARIO))
+    return sim.table, sim.wheel_track, sim.material
+
+
+def kinematics(pose: Pose, motion: Motion) -> WheelsetKinematics:
+    angles = np.array([[pose.roll, 0.0, pose.yaw]])
+    rotation = rotation_zxy(angles)        # R_z(ψ) R_x(φ): wheel_rail's Pose.rotation
+    omega = motion.pitch_rate * rotation[:, :, 1] + np.array([motion.roll_rate, 0.0, motion.yaw_rate])
+    return WheelsetKinematics(
+        time=0.0, speed=V, station=np.zeros(1), position=np.array([[0.0, pose.lateral, pose.vertical]]),
+        angles=angles, rotation=rotation, velocity=np.array([[0.0, motion.lateral_velocity, 0.0]]),
+        velocity_abs=np.array([[V, motion.lateral_velocity, 0.0]]), omega=omega,
+        frame_omega=np.zeros((1, 3)), rolling_radius=np.array([0.46]))
+
+
+def table_pose(table, y: float, sink: float, yaw: float = 0.0) -> Pose:
+    """The table's rigid-contact roll and height at shift y, lowered by ``sink`` [m]."""
+    return Pose(y, float(np.interp(y, table.lateral, table.vertical)) - sink,
+                float(np.interp(y, table.lateral, table.roll)), yaw)
+
+
+MOTION = Motion(speed=V, pitch_rate=V / 0.46 * 1.001, lateral_velocity=0.01, yaw_rate=0.002)
+
+
+def _matched(detail, wheel: int, patches):
+    """Table patch normal forces of one wheel in the order of the reference patches (matched
+    by contact angle)."""
+    angles = detail.patch_contact_angle[0, wheel]
+    return [float(detail.patch_normal[0, wheel, int(np.argmin(np.abs(angles - p.contact_angle)))]) for p in patches]
+
+
+@pytest.mark.parametrize("y, sink, tol", [(0.0035, 3.0e-5, 1e-3), (0.0034, 3.0e-5, None), (0.0036, 2.0e-5, None)])
+def test_two_point_contact_patch_forces_match_the_contact_search(setup, y, sink, tol):
+    # Tread and flange root both touching the left rail, their overlaps still apart (the root
+    # is 21 µm above the tread at 3.5 mm, their saddle higher than the 30 µm sink): the
+    # reference finds two Hertz patches, the table two patches. At a table node (3.5 mm) the
+    # geometry is the reference's own, so the per-patch forces agree to the search's
+    # refinement (observed 1e-4; 1e-3 asserted). Between nodes the table interpolates the
+    # gap offsets linearly over 0.25 mm; compared as the Hertz approach of each patch
+    # (N = K δ^1.5 with the reference's K), within 0.3 µm: a few times the second
+    # differences of the root's gap offset over one table step (38.8, 20.6, 2.1 µm at
+    # 3.25, 3.5, 3.75 mm: 0.3 µm), observed 0.1 µm.
+    table, track, material = setup
+    contact = TabulatedContact(table, material)
+    pose = table_pose(table, y, sink)
+    ref = solve_wheelset(track, material, pose, MOTION, ContactSettings())
+    contact.evaluate(kinematics(pose, MOTION))
+    d = contact.last
+    patches = ref["left"].patches
+    assert len(patches) == 2 and np.count_nonzero(d.patch_in_contact[0, 0]) == 2
+    got = _matched(d, 0, patches)
+    for p, N in zip(patches, got):
+        if tol is not None:
+            assert N == pytest.approx(p.normal_force, rel=tol)
+        else:
+            K = hertz_stiffness(p, material)
+            assert (N / K) ** (2 / 3) == pytest.approx((p.normal_force / K) ** (2 / 3), abs=3e-7)
+    # the wheel's totals: normal force the sum, p0 the larger, the contact angle the
+    # dominant (tread) patch's
+    assert d.normal[0, 0] == pytest.approx(sum(got), rel=1e-12)
+    assert d.contact_angle[0, 0] == pytest.approx(max(patches, key=lambda p: p.normal_force).contact_angle, abs=2e-3)
+    assert d.p0[0, 0] == pytest.approx(d.patch_p0[0, 0].max(), rel=1e-12)
+    # total force of the wheel in the track frame, N cosγ + F_s sinγ vertically: within 1 %
+    # (the lateral creep forces differ by up to 3 % of N — FASTSIM on the table's 20 × 20
+    # grid and at the deepest point against 0.2 mm strips at the reference's load-centred
+    # point — times sinγ < 0.1, plus the normal forces), lateral within 3 % of the vertical
+    forces = contact.evaluate(kinematics(pose, MOTION))
+    F_ref = ref["left"].force_track
+    assert forces.force[0, 0, 2] == pytest.approx(F_ref[2], rel=1e-2)
+    assert abs(forces.force[0, 0, 1] - F_ref[1]) < 0.03 * F_ref[2]
+
+
+def test_second_patch_starts_at_its_gap_offset(setup):
+    # At 3.5 mm the flange root lies g above the tread at the table's rigid contact, g from
+    # search_contacts at that pose (independent). Sinking the wheelset by g·(1 − 1e-3) leaves
+    # the root unloaded, by g·(1 + 1e-3) loads it with a force that vanishes with the excess
+    # (Hertz: below K (2e-3 g cos γ)^1.5 of the reference patch), while the tread's force
+    # goes on as its own Hertz law, ∝ sink^1.5 (the tread touches at zero sink at a node).
+    table, track, material = setup
+    contact = TabulatedContact(table, material, tangential="linear")
+    y = 0.0035
+    pose = table_pose(table, y, 0.0)
+    lobes = sorted(search_contacts(track, pose), key=lambda p: p.y_wheel)
+    root = lobes[0]
+    g = root.gap0 + pose.vertical
+    assert 1.5e-5 < g < 2.5e-5
+    tread = []
+    for factor, touching in ((1 - 1e-3, False), (1 + 1e-3, True)):
+        contact.evaluate(kinematics(table_pose(table, y, factor * g), MOTION))
+        d = contact.last
+        k = int(np.argmax(d.patch_contact_angle[0, 0]))          # the root: the steeper patch
+        assert d.patch_in_contact[0, 0, k] == touching
+        bound = hertz_stiffness(root, material) * (2e-3 * g * np.cos(root.contact_angle)) ** 1.5
+        assert 0.0 <= d.patch_normal[0, 0, k] < bound
+        tread.append(d.patch_normal[0, 0, 1 - k])
+    assert tread[1] / tread[0] == pytest.approx(((1 + 1e-3) / (1 - 1e-3)) ** 1.5, rel=1e-6)
+
+
+def _scan(contact, table, ys, sink):
+    out = []
+    for y in ys:
+        contact.evaluate(kinematics(table_pose(table, float(y), sink), Motion(speed=V, pitch_rate=V / 0.46)))
+        out.append(contact.last.normal[0, 0])
+    return np.array(out)
+
+
+def test_wheel_load_is_continuous_across_onsets_jumps_and_folds(setup):
+    # 2–5.2 mm at a sink of 120 µm (a heavy dynamic load): the flange root appears (2.25 mm,
+    # 109 µm above the tread), the contact point jumps (3.78 mm), the tread's gap minimum folds
+    # away (4.7 mm, 72 µm above the root) — each a place where a patch could switch on or off.
+    # Scanned every 4 µm; each of the five largest changes between neighbours is re-sampled
+    # 16 times finer: a continuous load spreads the change over the sub-steps (largest
+    # sub-step < 1/3 of it; a jump would put it all in one). The wheel stays loaded throughout,
+    # within a factor 2 of the 2 mm load (140 kN there; up to 230 kN near 3.7 mm, where both
+    # patches touch, 98 kN on the root alone).
+    table, track, material = setup
+    contact = TabulatedContact(table, material, tangential="linear")
+    ys = np.arange(2.0e-3, 5.2e-3, 4e-6)
+    load = _scan(contact, table, ys, 1.2e-4)
+    assert np.all((load > 0.5 * load[0]) & (load < 2.0 * load[0]))
+    change = np.abs(np.diff(load))
+    for i in np.argsort(change)[-5:]:
+        sub = _scan(contact, table, np.linspace(ys[i], ys[i + 1], 17), 1.2e-4)
+        assert sub[-1] - sub[0] == pytest.approx(load[i + 1] - load[i], rel=1e-9)
+        assert np.max(np.abs(np.diff(sub))) < change[i] / 3, (ys[i], change[i])
+
+
+@pytest.mark.parametrize("y", [0.0037, 0.004])
+def test_merged_conformal_contact_against_the_exact_normal_problem(setup, y):
+    # Near the contact-point jump the tread and flange-root overlaps merge at 80 µm sink into
+    # one wide conformal patch (saddle 28 µm). The exact normal problem (NORM on the gap grid,
+    # solve_wheelset normal = "exact": the reference) carries 119 kN at 3.7 mm and 101 kN at
+    # 4.0 mm. The table's two Hertz lobes without their elastic interaction over-predict by
+    # 13 % and 15 % (within 20 % asserted); the single-patch Hertz (the deeper lobe only: the
+    # previous table and solve_wheelset's Hertz, which merges the two) under-predicts by 26 %
+    # and 48 %, so the two-lobe model must be the closer.
+    table, track, material = setup
+    contact = TabulatedContact(table, material, tangential="linear")
+    pose = table_pose(table, y, 8e-5)
+    contact.evaluate(kinematics(pose, MOTION))
+    got = contact.last.normal[0, 0]
+    exact = solve_wheelset(track, material, pose, MOTION, ContactSettings(normal="exact"), wheels=("left",))
+    single = solve_wheelset(track, material, pose, MOTION, ContactSettings(), wheels=("left",))
+    N_exact = sum(p.normal_force for p in exact["left"].patches)
+    N_single = sum(p.normal_force for p in single["left"].patches)
+    assert len(exact["left"].patches) == 1 and np.count_nonzero(contact.last.patch_in_contact[0, 0]) == 2
+    assert got == pytest.approx(N_exact, rel=0.2)
+    assert abs(got - N_exact) < abs(N_single - N_exact)
+
+
+@pytest.mark.parametrize("y", [0.002, 0.008, 0.0115])
+@pytest.mark.parametrize("yaw", [-0.01, 0.005, 0.01])
+def test_yaw_moves_the_contact_point_as_the_exact_search(setup, y, yaw):
+    # The exact rigid contact search with yaw (contact_locus: the angle θ where the yawed
+    # wheel circle's tangent lies in the rail's tangent plane) gives the contact point x on
+    # each wheel; the table's first-order lead x_c = s ψ L agrees within 1 % of |x| +
+    # 0.4 m · ψ² (its error is second order: observed 6 µm at 5 mrad and 25 µm at 10 mrad on
+    # the flange, where x is a small difference of two large terms; 1 µm on the tread). Normal forces against solve_wheelset
+    # with yaw within 0.5 %: at 11.5 mm, 10 mrad closes the flange gap by ψ²/2 sinγ L ≈ 10 µm
+    # and takes 23 % off the flange load, so the ψ² term is checked too.
+    table, track, material = setup
+    contact = TabulatedContact(table, material)
+    pose = table_pose(table, y, 8e-5, yaw)
+    ref = solve_wheelset(track, material, pose, MOTION, ContactSettings())
+    contact.evaluate(kinematics(pose, MOTION))
+    d = contact.last
+    for c, (side, p_pose) in enumerate((("left", pose), ("right", pose.mirrored()))):
+        exact = min(search_contacts(track, p_pose), key=lambda p: p.gap0)
+        k = int(np.argmax(d.patch_normal[0, c]))
+        x = d.patch_point[0, c, k, 0]
+        assert abs(x - exact.point[0]) < 0.01 * abs(exact.point[0]) + 0.4 * yaw ** 2, (side, x, exact.point[0])
+        N_ref = sum(p.normal_force for p in ref[side].patches)
+        assert d.normal[0, c] == pytest.approx(N_ref, rel=5e-3)
+        # creepages at the (shifted) point: the exact rigid kinematics of wheel_rail at the
+        # exact contact point (theirs over the rolling speed at the point, ours over V);
+        # ξ, η within 1e-4 (the points differ by the second-order error above), φ within
+        # 2 % (the contact angle of the tabulated point)
+        here = Pose(p_pose.lateral, p_pose.vertical, p_pose.roll, p_pose.yaw)
+        patch_creepage(track, here, MOTION if side == "left" else MOTION.mirrored(), exact)
+        expected = exact.creepage * exact.speed / V * np.array([1.0, 1.0, 1.0] if side == "left" else [1.0, -1.0, -1.0])
+        got = d.patch_creepage[0, c, k]
+        assert got[0] == pytest.approx(expected[0], abs=1e-4)
+        assert got[1] == pytest.approx(expected[1], abs=1e-4)
+        assert got[2] == pytest.approx(expected[2], rel=0.02, abs=1e-3)
+
+
+def test_single_tread_patch_unchanged(setup):
+    # On the tread (1.0 mm a node, 1.1 mm between nodes) only one patch exists within 100 µm:
+    # the second slot carries nothing, and the wheel's normal force, contact angle and
+    # creepages are those of the single-point table: solve_wheelset's Hertz force within
+    # 0.1 % (the single-point code: 0.04 % at 1.1 mm), creepages of wheel_rail.patch_creepage
+    # at the tabulated point (y_w interpolated) to 1e-8 at the node.
+    table, track, material = setup
+    contact = TabulatedContact(table, material)
+    for y in (0.001, 0.0011):
+        pose = table_pose(table, y, 8e-5)
+        ref = solve_wheelset(track, material, pose, MOTION, ContactSettings())
+        contact.evaluate(kinematics(pose, MOTION))
+        d = contact.last
+        for c, side in enumerate(("left", "right")):
+            assert np.count_nonzero(d.patch_normal[0, c]) == 1
+            assert d.normal[0, c] == pytest.approx(sum(p.normal_force for p in ref[side].patches), rel=1e-3)
+    y = 0.001
+    pose = table_pose(table, y, 8e-5)
+    contact.evaluate(kinematics(pose, MOTION))
+    from railti.model.wheel_rail import _patch_at
+    y_w = float(np.interp(y, table.lateral, table.column("y_wheel")[:, 0]))
+    patch = _patch_at(track, pose, y_w)
+    patch_creepage(track, pose, MOTION, patch)
+    expected = patch.creepage * patch.speed / V
+    np.testing.assert_allclose(contact.evaluate(kinematics(pose, MOTION)).creepage[0, 0], expected, atol=1e-8)
