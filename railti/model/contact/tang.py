@@ -169,9 +169,10 @@ class _Window:
         out[..., self.si, self.sj] = a
         return out
 
-    def state(self, previous):
-        """(p, slip) of a previous TangentialSolution cut to the window (warm start), or None."""
-        if previous is None:
+    def state(self, previous, shape: tuple[int, int]):
+        """(p, slip) of a previous TangentialSolution on a grid of ``shape`` cut to the window
+        (warm start); None without one, or when it lies on a grid of another shape."""
+        if previous is None or previous.px.shape != shape:
             return None
         return self.cut(np.stack([previous.px, previous.py])), self.cut(previous.slip)
 
@@ -181,8 +182,8 @@ def _solve(normal: NormalSolution, window: _Window, friction, apply, W, diag, pr
     residual) on the full grid."""
     prob = Problem(window.cut(normal.contact), window.cut(normal.pressure), friction, apply,
                    W, diag, precond)
-    p, S, adh, outer, inner, res = solve_active_set(prob, window.state(initial), tol)
     shape = normal.grid.shape
+    p, S, adh, outer, inner, res = solve_active_set(prob, window.state(initial, shape), tol)
     p, S = window.embed(p, shape), window.embed(S, shape)
     return p[0], p[1], S[0], S[1], window.embed(adh, shape), outer, inner, res
 
