@@ -14,10 +14,17 @@ search of railti.model.wheelset_forces.solve_wheelset (Python locus search per w
 tested against CONTACT) for the same eight wheels at the same positions, per contact
 evaluation; the simulation makes four evaluations per step (three RK4 stages and the end of
 the step, whose forces load the rails and serve as the next first stage), which gives the
-real-time factor that a run calling it would have for the contact alone. NORM + transient TANG on one wheelset is not implemented in `railti run` yet.
-Target (issue 5): real-time factor <= 20 with Hertz + FASTSIM on 2 cores.
+real-time factor that a run calling it would have for the contact alone.
 
-Usage: python benchmarks/bench_run.py [--quick]
+Exact contact: NORM + transient TANG on wheelset 1 (railti.model.exact_contact, 0.5 mm
+elements, one TANG step per time step), the others Hertz + FASTSIM, flexible track; its own
+split (search + gap grids, NORM, TANG) is reported apart. Its element size is checked on one
+pose (wheelset 1 at the static equilibrium of the default scenario, steady TANG): N, Fx, Fy
+and the time of one exact evaluation of both wheels at 0.2, 0.5 and 1 mm.
+Targets (issue 5): real-time factor <= 20 with Hertz + FASTSIM, <= 300 with exact contact on
+one wheelset, on 2 cores.
+
+Usage: python benchmarks/bench_run.py [--quick] [--exact-only]
 """
 
 from __future__ import annotations
@@ -37,9 +44,13 @@ from railti.model.simulation import Simulation  # noqa: E402
 WARM_UP = 50
 
 
-def scenario(tangential: str = "fastsim", flexible: bool = True):
+EXACT = "norm+tang transient on wheelset 1, others hertz+fastsim, flexible track"
+
+
+def scenario(tangential: str = "fastsim", flexible: bool = True, exact: tuple[int, ...] = (),
+             element_size: float = 5e-4):
     sc = load_scenario()
-    contact = replace(sc.contact, tangential=tangential)
+    contact = replace(sc.contact, tangential=tangential, exact_wheelsets=exact, exact_element_size=element_size)
     track = replace(sc.track, flexible=replace(sc.track.flexible, enabled=flexible))
     return replace(sc, contact=contact, track=track)
 
@@ -55,7 +66,10 @@ def bench_config(name: str, sc, steps: int) -> dict:
     summary = sim.run(y0=y0, n_steps=steps)
     assert summary.error is None, summary.error
     per_step = summary.wall_time / steps
-    return {"config": name, "steps": steps, "time_step_s": sim.dt, "simulated_s": summary.simulated_time,
+    exact = getattr(sim.contact, "exact_times", None)
+    extra = {} if exact is None else {"exact_stages_s": {"search+gap": exact.geometry, "NORM": exact.normal,
+                                                         "TANG": exact.tangential}}
+    return {**extra, "config": name, "steps": steps, "time_step_s": sim.dt, "simulated_s": summary.simulated_time,
             "wall_s": summary.wall_time, "us_per_step": per_step * 1e6,
             "real_time_factor": summary.real_time_factor, "setup_s": setup,
             "stages_s": summary.stages, "contact_evaluations": sim.contact.times.calls,
@@ -101,14 +115,52 @@ def bench_baseline(evaluations_per_step: float) -> dict:
             "table_contact_only_real_time_factor": per_table * evaluations_per_step / sim.dt}
 
 
+def bench_element_sizes(sizes=(2e-4, 5e-4, 1e-3)) -> list[dict]:
+    """Exact contact of wheelset 1 (both wheels, steady TANG) at the default scenario's static
+    equilibrium for each element size: N, Fx, Fy per wheel and the wall time of one evaluation."""
+    from railti.model.exact_contact import ExactSettings, solve_exact_wheels
+
+    sim = Simulation(scenario(exact=(0,)))
+    y = sim.initial_state()
+    kin = sim.vehicle.wheelset_kinematics(0.0, y)
+    sim.rails.sample(0.0, sim.rails.lam(kin))
+    rails = sim.rails(0.0, kin)
+    out = []
+    for d in sizes:
+        settings = ExactSettings(wheelsets=(0,), element_size=d, mu=sim.scenario.contact.mu)
+
+        def solve():
+            jobs = [sim.contact._job(kin, rails, 0, c) for c in (0, 1)]
+            for job in jobs:
+                job.previous = []
+            return solve_exact_wheels(sim.wheel_track, sim.material, jobs, settings, mode="steady")
+
+        solve()
+        t0 = time.perf_counter()
+        wheels = solve()
+        wall = time.perf_counter() - t0
+        rows = [(sum(p.normal_force for p in w), sum(p.tangential.fx for p in w if p.tangential),
+                 sum(p.tangential.fy for p in w if p.tangential)) for w in wheels]
+        out.append({"element_size_m": d, "wall_s": wall, "left_N_Fx_Fy": rows[0], "right_N_Fx_Fy": rows[1],
+                    "grid_left": list(wheels[0][0].grid.shape)})
+    return out
+
+
 def main() -> None:
     quick = "--quick" in sys.argv
+    exact_only = "--exact-only" in sys.argv
     steps = 500 if quick else 3000
-    rows = [bench_config("hertz+fastsim, flexible track (default)", scenario(), steps),
-            bench_config("hertz+linear, flexible track", scenario("linear"), steps),
-            bench_config("hertz+fastsim, rigid track", scenario(flexible=False), steps)]
+    exact_steps = 100 if quick else 500
+    if exact_only:
+        rows = [bench_config("hertz+fastsim, flexible track (default)", scenario(), exact_steps)]
+    else:
+        rows = [bench_config("hertz+fastsim, flexible track (default)", scenario(), steps),
+                bench_config("hertz+linear, flexible track", scenario("linear"), steps),
+                bench_config("hertz+fastsim, rigid track", scenario(flexible=False), steps)]
+    rows.append(bench_config(EXACT, scenario(exact=(0,)), exact_steps))
     per_step = (rows[0]["contact_evaluations"] - 1) / rows[0]["steps"]      # 4: three RK4 stages + the end
     base = bench_baseline(per_step)
+    sizes = bench_element_sizes()
     print_table(["configuration", "steps", "µs/step", "real-time factor", "geometry", "normal", "tangential",
                  "vehicle", "track", "output", "set-up s"],
                 [[r["config"], r["steps"], r["us_per_step"], r["real_time_factor"],
@@ -119,9 +171,22 @@ def main() -> None:
                 [["solve_wheelset (baseline)", base["per_evaluation_s"] * 1e3, base["contact_only_real_time_factor"]],
                  ["contact table (railti run)", base["table_per_evaluation_s"] * 1e3,
                   base["table_contact_only_real_time_factor"]]])
+    ex = rows[-1]
+    split = ", ".join(f"{k} {v / ex['steps'] * 1e3:.1f} ms" for k, v in ex["exact_stages_s"].items())
+    print(f"\n{EXACT}: exact contact per step {split} (real-time factor {ex['real_time_factor']:.0f}, "
+          "target <= 300)")
+    ref = sizes[0]
+    print()
+    print_table(["element size mm", "grid (left)", "N left kN", "dN vs 0.2 mm", "Fx left N", "Fy left N",
+                 "N right kN", "Fx right N", "Fy right N", "ms per evaluation"],
+                [[r["element_size_m"] * 1e3, "x".join(map(str, r["grid_left"])), r["left_N_Fx_Fy"][0] / 1e3,
+                  f"{r['left_N_Fx_Fy'][0] / ref['left_N_Fx_Fy'][0] - 1:+.2%}", r["left_N_Fx_Fy"][1],
+                  r["left_N_Fx_Fy"][2], r["right_N_Fx_Fy"][0] / 1e3, r["right_N_Fx_Fy"][1], r["right_N_Fx_Fy"][2],
+                  r["wall_s"] * 1e3] for r in sizes])
     print(f"\ndefault scenario (100 m), estimated: {rows[0]['default_scenario_estimate_s']:.0f} s "
           f"(target: < 180 s; real-time factor target <= 20)")
-    path = write_json("bench_run", {"configs": rows, "baseline": base, "quick": quick,
+    path = write_json("bench_run", {"configs": rows, "baseline": base, "element_sizes": sizes, "quick": quick,
+                                    "exact_only": exact_only,
                                     "load_average": list(np.round(__import__("os").getloadavg(), 2))})
     print(f"wrote {path}")
 

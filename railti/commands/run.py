@@ -106,7 +106,13 @@ def _print_summary(summary, sim, args) -> None:
     flag = "[red]ABOVE[/red]" if s.derailment else "below"
     table.add_row("max Y/Q", f"{s.max_y_over_q:.3f} ({s.max_y_over_q_wheel}); Nadal limit "
                              f"{s.nadal_limit:.3f}: {flag}")
-    table.add_row("max pressure", f"{s.max_pressure / 1e6:.0f} MPa (Hertz p0)")
+    exact = sim.scenario.contact.exact_wheelsets
+    if exact:
+        c = sim.scenario.contact
+        table.add_row("exact contact", f"NORM + transient TANG on wheelset(s) {', '.join(str(i + 1) for i in exact)}, "
+                                       f"{c.exact_element_size * 1e3:g} mm elements, {c.exact_substeps} TANG step(s) "
+                                       "per time step; the others from the table")
+    table.add_row("max pressure", f"{s.max_pressure / 1e6:.0f} MPa (Hertz p0{'; NORM pmax on exact wheels' if exact else ''})")
     table.add_row("lift-off", f"yes, {s.lift_off_steps} steps" if s.lift_off else "no")
     table.add_row("derailment (Nadal)", "yes" if s.derailment else "no")
     table.add_row("wall time", f"{s.wall_time:.1f} s (+ {sim.setup_seconds:.1f} s set-up); "

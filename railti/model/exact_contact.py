@@ -81,6 +81,11 @@ _MATCH_DISTANCE = 3e-3                       # m: a patch continues one of the l
 _GROW = 1.3                                  # grid growth when the contact reaches its edge
 _SETTLE_STEPS = 40                           # transient steps at most to settle the first step
 _SETTLE_TOL = 1e-3                           # relative force change that ends the settling
+# solver tolerances of a time-stepping run (the solvers' defaults, 1e-10 and 1e-8, are for
+# single cases): changing them to these moved the forces of wheelset 1 over 80 steps of the
+# default scenario by < 0.01 N (of 70 kN normal, ~1 kN creep forces) and cut NORM + TANG by 30 %
+_NORM_TOL = 1e-7      # relative change of the pressure
+_TANG_TOL = 1e-5      # slip in adhesion relative to the largest slip
 
 
 @dataclass(frozen=True)
@@ -349,7 +354,7 @@ def _normal(track, job: WheelJob, p: Patch, st: PatchState, material, d: float, 
             if not np.any(initial > 0):
                 initial = None
         try:
-            sol = norm.solve_normal(st.grid, st.gap, material, approach=0.0, initial=initial)
+            sol = norm.solve_normal(st.grid, st.gap, material, approach=0.0, initial=initial, tol=_NORM_TOL)
         except SolverError as exc:
             raise SolverError(f"{label}exact contact, wheel {job.name}: {exc}", residual=exc.residual,
                               iterations=exc.iterations) from exc
@@ -384,9 +389,10 @@ def _tangential(track, job: WheelJob, p: Patch, st: PatchState, material, settin
             sol = _previous_traction(st)
             for _ in range(settings.substeps):
                 sol = tang.solve_transient(normal, material, settings.mu, st.creepage,
-                                           dt=dt / settings.substeps, speed=st.speed, previous=sol)
+                                           dt=dt / settings.substeps, speed=st.speed, previous=sol,
+                                           tol=_TANG_TOL)
         else:
-            sol = tang.solve_steady(normal, material, settings.mu, st.creepage, speed=st.speed)
+            sol = tang.solve_steady(normal, material, settings.mu, st.creepage, speed=st.speed, tol=_TANG_TOL)
             if mode == "settle":
                 sol = _settle(normal, material, settings, st, sol, dt / settings.substeps)
     except SolverError as exc:
@@ -421,7 +427,7 @@ def _settle(normal, material, settings, st, sol, dt_sub: float):
     scale = max(settings.mu * normal.normal_force, 1e-9)
     for _ in range(_SETTLE_STEPS):
         nxt = tang.solve_transient(normal, material, settings.mu, st.creepage, dt=dt_sub, speed=st.speed,
-                                   previous=sol)
+                                   previous=sol, tol=_TANG_TOL)
         change = math.hypot(nxt.fx - sol.fx, nxt.fy - sol.fy) / scale
         sol = nxt
         if change < _SETTLE_TOL:

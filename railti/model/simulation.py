@@ -23,6 +23,14 @@ geometry and the normal approach): the lateral creep damping f₂₂/V ≈ 3e5 N
 keep in mind for rail-dominated lateral dynamics. The design irregularities' rates
 V dΔy/dλ are in the creepages.
 
+Exact contact on chosen wheelsets ([contact] exact_wheelsets; :mod:`railti.model.exact_contact`):
+NORM with the approach of the state and transient TANG from the previous step's tractions are
+solved once per step, in step 3 (their forces load the rails and are the next step's first
+stage); inside the RK4 stages those wheels get the table's forces plus the correction
+F_exact − F_table of the last step's end, held over the step. This staggering is first order
+in Δt for the exact part (the table's dependence on the state inside the step stays fourth
+order). The static equilibrium and the step-size limits are those of the table.
+
 Step-size limits, checked at the start of a run (InputError naming the limit):
 
 * the vehicle with its contact (wheel–rail Hertz springs, creep damping of the wheelset
@@ -42,8 +50,8 @@ its rail leaves the contact table, or a state that stops being finite, stops the
 :class:`~railti.errors.SolverError` naming the step, the wheel and the value; everything
 recorded until then stays in the outputs.
 
-Wall time is split by stage: geometry (table look-up and creepages), normal (Hertz),
-tangential (FASTSIM), vehicle (the rest of the RK4 stages), track (rail sampling, loads and
+Wall time is split by stage: geometry (table look-up and creepages; with exact contact also
+its contact search and gap grids), normal (Hertz; NORM), tangential (FASTSIM; TANG), vehicle (the rest of the RK4 stages), track (rail sampling, loads and
 Newmark steps) and output (the observer).
 """
 
