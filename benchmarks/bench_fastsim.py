@@ -3,6 +3,10 @@
 Patches are Hertzian (a, b, N random around a wheel-rail tread contact) with random creepages
 including spin; grids 20², 40², 80² elements per patch; batches of 1, 8 and 1024 patches.
 Target (issue #2): >= 20 000 patches/s at 20 x 20 in batches of 1024, >= 10x the reference.
+Run-sized batch (issue #5: one launch per Runge-Kutta stage of `railti run`): 16 patches of
+20 x 20 through the whole per-stage path, solve_batch (parameter rows with the Kalker
+flexibilities, packed buffer, launch), beside the bare kernel call on ready rows and the NumPy
+reference on the same rows (patch_rows + fastsim_reference); microseconds per call.
 Usage: python benchmarks/bench_fastsim.py [--quick]
 """
 
@@ -18,7 +22,7 @@ from _common import print_table, time_call, write_json  # noqa: E402
 from railti.kernels import thread_count  # noqa: E402
 from railti.kernels.fastsim import fastsim  # noqa: E402
 from railti.kernels.fastsim_reference import fastsim_reference  # noqa: E402
-from railti.model.contact.fastsim import patch_rows  # noqa: E402
+from railti.model.contact.fastsim import patch_rows, solve_batch  # noqa: E402
 from railti.model.materials import ContactMaterial  # noqa: E402
 
 
@@ -27,6 +31,25 @@ def patches(n: int, rng) -> np.ndarray:
     creep = rng.normal(0.0, 1.5e-3, (n, 3)) * [1.0, 1.0, 50.0]
     return patch_rows(rng.uniform(4e-3, 8e-3, n), rng.uniform(3e-3, 7e-3, n),
                       rng.uniform(3e4, 1.2e5, n), creep, 0.3, 30.0, m.G, m.nu)
+
+
+def bench_run_sized(rng, quick: bool) -> dict:
+    """16 patches of 20 x 20: µs per call of solve_batch, of the kernel alone, of the reference."""
+    m = ContactMaterial.steel()
+    n, size = 16, 20
+    a, b = rng.uniform(4e-3, 8e-3, n), rng.uniform(3e-3, 7e-3, n)
+    N, V = rng.uniform(3e4, 1.2e5, n), np.full(n, 30.0)
+    creep = rng.normal(0.0, 1.5e-3, (n, 3)) * [1.0, 1.0, 50.0]
+    min_time = 0.2 if quick else 1.0
+    t_batch, reps = time_call(lambda: solve_batch(a, b, N, creep, 0.3, V, m.G, m.nu, nx=size, ny=size),
+                              min_time=min_time, max_repeats=20000)
+    rows = patch_rows(a, b, N, creep, 0.3, V, m.G, m.nu)
+    t_kernel, _ = time_call(lambda: fastsim(rows, size, size), min_time=min_time, max_repeats=20000)
+    t_ref, reps_ref = time_call(lambda: fastsim_reference(patch_rows(a, b, N, creep, 0.3, V, m.G, m.nu),
+                                                          size, size), min_time=min_time, max_repeats=2000)
+    return {"batch": n, "nx": size, "ny": size, "solve_batch_us": t_batch * 1e6,
+            "kernel_call_us": t_kernel * 1e6, "reference_us": t_ref * 1e6,
+            "speedup": t_ref / t_batch, "repeats": reps, "repeats_reference": reps_ref}
 
 
 def main(quick: bool = False) -> None:
@@ -56,7 +79,12 @@ def main(quick: bool = False) -> None:
     print(f"target 20x20 x 1024: {verdict['measured_patches_per_s']:.0f} patches/s "
           f"(>= 20000), {verdict['measured_speedup']:.1f}x NumPy (>= 10): "
           f"{'met' if verdict['met'] else 'NOT met'}")
-    path = write_json("bench_fastsim", {"threads": thread_count(), "results": records, "target": verdict})
+    run = bench_run_sized(rng, quick)
+    print(f"\nrun-sized batch, {run['batch']} patches of {run['nx']}x{run['ny']} (one RK stage of `railti run`)")
+    print_table(["solve_batch us", "kernel call us", "numpy us", "speedup"],
+                [[run["solve_batch_us"], run["kernel_call_us"], run["reference_us"], run["speedup"]]])
+    path = write_json("bench_fastsim", {"threads": thread_count(), "results": records, "target": verdict,
+                                        "run_sized": run})
     print(f"written {path}")
 
 

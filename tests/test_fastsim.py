@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from contact_ref import read_cases
+from railti.errors import InputError
 from railti.kernels.fastsim import fastsim
 from railti.kernels.fastsim_reference import fastsim_reference
 from railti.model.contact import fastsim as fs
@@ -141,16 +142,55 @@ def _random_rows(n, rng):
     return rows
 
 
+@pytest.mark.parametrize("store", [True, False])
 @pytest.mark.parametrize("n", [24, 60])
-def test_kernel_equals_numpy_reference(n):
+def test_kernel_equals_numpy_reference(n, store):
     # The Taichi kernel and the NumPy oracle run the same algorithm: 1e-10 relative.
-    # 24 patches of 17 x 23 run on the serial kernel, 60 on the parallel one.
+    # 24 patches of 17 x 23 run on the serial kernel, 60 on the parallel one; with and
+    # without the traction grids (separate kernels).
     from railti.kernels.fastsim import SERIAL_ELEMENTS
     assert (n * 17 * 23 < SERIAL_ELEMENTS) == (n == 24)
     rows = _random_rows(n, np.random.default_rng(7))
-    totals, grids = fastsim(rows, 17, 23, store_tractions=True)
+    totals, grids = fastsim(rows, 17, 23, store_tractions=store)
     ref_totals, ref_grids = fastsim_reference(rows, 17, 23)
     scale = np.abs(ref_totals).max(axis=0) + 1e-300
     assert np.all(np.abs(totals - ref_totals) <= 1e-10 * scale)
+    if not store:
+        assert grids is None
+        return
     for got, ref in zip(grids, ref_grids):
         assert np.allclose(got, ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())
+
+
+def test_reused_buffer_leaves_earlier_results_alone():
+    # solve_batch writes into one packed buffer per batch size: a second call of the same
+    # size must not change the first call's result, and each must match the oracle
+    # (1e-10, as above) on its own rows.
+    rng = np.random.default_rng(3)
+    results, refs = [], []
+    for _ in range(2):
+        a, b = rng.uniform(3e-3, 8e-3, (2, 16))
+        N, creep = rng.uniform(2e4, 1e5, 16), rng.normal(0, 2e-3, (16, 3)) * [1, 1, 80]
+        results.append(fs.solve_batch(a, b, N, creep, MU, V, MAT.G, MAT.nu))
+        refs.append(fastsim_reference(fs.patch_rows(a, b, N, creep, MU, V, MAT.G, MAT.nu), 20, 20)[0][:, :6])
+    for got, ref in zip(results, refs):
+        assert np.all(np.abs(got - ref) <= 1e-10 * (np.abs(ref).max(axis=0) + 1e-300))
+    assert not np.allclose(results[0], results[1])
+
+
+def test_cached_coefficients_equal_kalker_table():
+    # The flexibilities use a cached ν interpolation of Kalker's table; it must give the
+    # reciprocals of kalker.creepage_coefficient_array (the tested table lookup) to rounding,
+    # inside the table and outside it (a/b = 0.05, 15: asymptotes and blending).
+    g = np.array([0.05, 0.1, 0.37, 1.0, 2.5, 10.0, 15.0])
+    for nu in (0.0, 0.28, 0.5):
+        ref = kalker.creepage_coefficient_array(g, nu)[:, :3]
+        got = np.stack([fs._inverse_creepage_coefficients(g, nu)[k] for k in range(3)], axis=1)
+        assert got == pytest.approx(1.0 / ref, rel=1e-14)
+        inside = g[1:6]
+        got = np.stack(fs._inverse_creepage_coefficients(inside, nu), axis=1)
+        assert got == pytest.approx(1.0 / ref[1:6], rel=1e-14)
+    with pytest.raises(InputError):
+        fs.patch_rows(np.nan, 4e-3, FN, (0, 0, 0), MU, V, MAT.G, MAT.nu)
+    with pytest.raises(InputError):
+        fs.patch_rows(5e-3, 4e-3, FN, (0, 0, 0), MU, V, MAT.G, 0.6)

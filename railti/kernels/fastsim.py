@@ -24,6 +24,14 @@ its extra launch and dispatch cost more than it gains for the 1–16 patches of 
 
 Parameter layout, ``params[p, :]`` (float64): a, b [m], N [N], ξ, η, φ [1/m], μ, L1, L2, L3
 [m³/N], V [m/s], sx, sy, bound (0 = parabolic, 1 = elliptic).
+
+Launch cost: a Taichi launch costs ≈ 16 µs plus ≈ 7 µs per ndarray and ≈ 2 µs per scalar
+argument on this machine, as much as the march of a run-sized batch (16 patches of 20 × 20,
+≈ 35 µs). So every kernel takes one packed float64 buffer ``buf`` (n, :data:`ROW`): per row the
+14 parameters, the grid size nx, ny (columns :data:`C_NX`, :data:`C_NY`) and the 7 totals
+written by the kernel (columns :data:`C_TOTALS` …); only the kernels that store the traction
+grids take the grid as a second array. :func:`packed_buffer` hands out one such buffer per
+batch size, reused from call to call, so a time step allocates nothing but its result.
 """
 
 
@@ -37,6 +45,11 @@ PARAMS = ("a", "b", "N", "xi", "eta", "phi", "mu", "L1", "L2", "L3", "V", "sx", 
 N_PARAMS = len(PARAMS)
 # per patch: fx, fy, mz, dissipated power, n_contact, n_adhesion, pressure scale
 N_TOTALS = 7
+# packed row: parameters, nx, ny, totals
+C_NX = N_PARAMS
+C_NY = N_PARAMS + 1
+C_TOTALS = N_PARAMS + 2
+ROW = C_TOTALS + N_TOTALS
 
 
 @ti.func
@@ -77,8 +90,12 @@ def _unit_load(a, b, sx, sy, dx, dy, nx, ny, elliptic):
 
 
 @ti.func
-def _patch(p, params: ti.template(), nx, ny, store, totals: ti.template(), grid: ti.template()):
-    """FASTSIM of patch p: strips and the march along x, serial."""
+def _patch(p, params: ti.template(), store: ti.template(), grid: ti.template()):
+    """FASTSIM of patch p of the packed buffer ``params``: strips and the march along x,
+    serial; the totals go to the row's columns C_TOTALS…, the tractions to ``grid`` when
+    ``store`` (compile-time)."""
+    nx = ti.cast(params[p, C_NX], ti.i32)
+    ny = ti.cast(params[p, C_NY], ti.i32)
     a = params[p, 0]
     b = params[p, 1]
     xi = params[p, 3]
@@ -117,6 +134,9 @@ def _patch(p, params: ti.template(), nx, ny, store, totals: ti.template(), grid:
         ry = 1.0 - y * y / (b * b)
         qx = 0.0
         qy = 0.0
+        sfx = 0.0   # strip sums of tx, ty, x ty: Mz = Σ x ty − y Σ tx per strip
+        sfy = 0.0
+        sxy = 0.0
         i_lo, i_hi = _strip_range(a, ry, sx, dx, nx)  # only elements inside the ellipse
         for step in range(i_hi - i_lo + 1):
             i = i_hi - step
@@ -127,7 +147,7 @@ def _patch(p, params: ti.template(), nx, ny, store, totals: ti.template(), grid:
             code = 0
             if r > 0.0:  # guards rounding at the strip ends
                 hx = qx - ux
-                hy = qy - uy0 - uy1 * (x + 0.5 * dx)
+                hy = qy - (uy0 + uy1 * (x + 0.5 * dx))
                 bound = mu_peak * r
                 if elliptic > 0.5:
                     bound = mu_peak * ti.sqrt(r)
@@ -144,49 +164,85 @@ def _patch(p, params: ti.template(), nx, ny, store, totals: ti.template(), grid:
                 else:
                     n_adh += 1.0
                 n_con += 1.0
-                fx += tx
-                fy += ty
-                mz += x * ty - y * tx
+                sfx += tx
+                sfy += ty
+                sxy += x * ty
             qx = tx
             qy = ty
-            if store != 0:
+            if ti.static(store):
                 grid[p, i, j, 0] = tx
                 grid[p, i, j, 1] = ty
                 grid[p, i, j, 2] = code
+        fx += sfx
+        fy += sfy
+        mz += sxy - y * sfx
     dA = dx * dy
-    totals[p, 0] = fx * dA
-    totals[p, 1] = fy * dA
-    totals[p, 2] = mz * dA
-    totals[p, 3] = power * dA
-    totals[p, 4] = n_con
-    totals[p, 5] = n_adh
-    totals[p, 6] = peak
+    params[p, C_TOTALS + 0] = fx * dA
+    params[p, C_TOTALS + 1] = fy * dA
+    params[p, C_TOTALS + 2] = mz * dA
+    params[p, C_TOTALS + 3] = power * dA
+    params[p, C_TOTALS + 4] = n_con
+    params[p, C_TOTALS + 5] = n_adh
+    params[p, C_TOTALS + 6] = peak
 
 
 
 @ti.kernel
-def _fastsim_parallel(params: ti.types.ndarray(dtype=ti.f64, ndim=2), nx: ti.i32, ny: ti.i32,
-                      store: ti.i32, totals: ti.types.ndarray(dtype=ti.f64, ndim=2),
-                      grid: ti.types.ndarray(dtype=ti.f64, ndim=4)):
-    for p in range(params.shape[0]):
-        _patch(p, params, nx, ny, store, totals, grid)
-
-
-@ti.kernel
-def _fastsim_serial(params: ti.types.ndarray(dtype=ti.f64, ndim=2), nx: ti.i32, ny: ti.i32,
-                    store: ti.i32, totals: ti.types.ndarray(dtype=ti.f64, ndim=2),
-                    grid: ti.types.ndarray(dtype=ti.f64, ndim=4)):
+def _fastsim_serial(buf: ti.types.ndarray(dtype=ti.f64, ndim=2)):
     ti.loop_config(serialize=True)
-    for p in range(params.shape[0]):
-        _patch(p, params, nx, ny, store, totals, grid)
+    for p in range(buf.shape[0]):
+        _patch(p, buf, False, buf)
+
+
+@ti.kernel
+def _fastsim_parallel(buf: ti.types.ndarray(dtype=ti.f64, ndim=2)):
+    for p in range(buf.shape[0]):
+        _patch(p, buf, False, buf)
+
+
+@ti.kernel
+def _fastsim_grid_serial(buf: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                         grid: ti.types.ndarray(dtype=ti.f64, ndim=4)):
+    ti.loop_config(serialize=True)
+    for p in range(buf.shape[0]):
+        _patch(p, buf, True, grid)
+
+
+@ti.kernel
+def _fastsim_grid_parallel(buf: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                           grid: ti.types.ndarray(dtype=ti.f64, ndim=4)):
+    for p in range(buf.shape[0]):
+        _patch(p, buf, True, grid)
 
 
 # Below this many elements per launch one thread is faster: waking the thread pool costs
 # ~70 µs, the march ~10 ns per element (measured on the 2-core CI machine).
 SERIAL_ELEMENTS = 20_000
 
+_BUFFERS: dict[int, np.ndarray] = {}
 
-_NO_GRID = np.zeros((1, 1, 1, 3))
+
+def packed_buffer(n: int) -> np.ndarray:
+    """The packed buffer (n, ROW) for a batch of n patches, reused across calls (one per n,
+    for this thread: kernels are launched from one thread). Its contents are overwritten by
+    the next launch of the same size."""
+    buf = _BUFFERS.get(n)
+    if buf is None:
+        buf = _BUFFERS[n] = np.zeros((n, ROW))
+    return buf
+
+
+def run_packed(buf: np.ndarray, nx: int, ny: int) -> np.ndarray:
+    """FASTSIM of the patches whose parameters are in ``buf[:, :N_PARAMS]`` (a buffer of
+    :func:`packed_buffer`) on nx × ny grids, in one launch. Returns a view of the totals
+    ``buf[:, C_TOTALS:]`` (n, 7) (see :func:`fastsim`), valid until the next launch."""
+    n = buf.shape[0]
+    if n:
+        buf[:, C_NX] = nx
+        buf[:, C_NY] = ny
+        kernel = _fastsim_serial if n * nx * ny < SERIAL_ELEMENTS else _fastsim_parallel
+        kernel(buf)
+    return buf[:, C_TOTALS:]
 
 
 def fastsim(params: np.ndarray, nx: int, ny: int, *, store_tractions: bool = False):
@@ -197,15 +253,21 @@ def fastsim(params: np.ndarray, nx: int, ny: int, *, store_tractions: bool = Fal
     pressure scale p̂ [Pa], and grids = (px, py [Pa], state) each (n, nx, ny) — state 0
     outside contact, 1 adhesion, 2 slip — or None when ``store_tractions`` is False.
     """
-    params = np.ascontiguousarray(params, dtype=np.float64)
+    params = np.asarray(params, dtype=np.float64)
     if params.ndim != 2 or params.shape[1] != N_PARAMS:
         raise ValueError(f"params must have shape (n, {N_PARAMS}), got {params.shape}")
+    nx, ny = int(nx), int(ny)
+    if nx < 1 or ny < 1:
+        raise ValueError(f"FASTSIM grid must have nx, ny >= 1, got {nx} x {ny}")
     n = params.shape[0]
-    totals = np.zeros((n, N_TOTALS))
-    grid = np.zeros((n, nx, ny, 3)) if store_tractions else _NO_GRID
-    if n:
-        kernel = _fastsim_serial if n * nx * ny < SERIAL_ELEMENTS else _fastsim_parallel
-        kernel(params, int(nx), int(ny), int(store_tractions), totals, grid)
+    buf = packed_buffer(n)
+    buf[:, :N_PARAMS] = params
     if not store_tractions:
-        return totals, None
-    return totals, (grid[..., 0], grid[..., 1], grid[..., 2].astype(np.int32))
+        return run_packed(buf, nx, ny).copy(), None
+    buf[:, C_NX] = nx
+    buf[:, C_NY] = ny
+    grid = np.zeros((n, nx, ny, 3))
+    if n:
+        kernel = _fastsim_grid_serial if n * nx * ny < SERIAL_ELEMENTS else _fastsim_grid_parallel
+        kernel(buf, grid)
+    return buf[:, C_TOTALS:].copy(), (grid[..., 0], grid[..., 1], grid[..., 2].astype(np.int32))

@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from railti.errors import InputError
-from railti.kernels.fastsim import N_PARAMS, fastsim
+from railti.kernels.fastsim import N_PARAMS, fastsim, packed_buffer, run_packed
 from railti.model.contact.hertz import HertzSolution
-from railti.model.contact.kalker import creepage_coefficient_array
+from railti.model.contact import kalker
 
 FLEXIBILITIES = ("three", "weighted")
 BOUNDS = ("parabolic", "elliptic")
@@ -54,6 +55,68 @@ class FastsimResult:
     pressure: np.ndarray | None = None
 
 
+@lru_cache(maxsize=8)
+def _inverse_coefficients(nu: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Kalker's table interpolated to ν, as :func:`kalker.creepage_coefficient_array` does:
+    (ratios (19,), 1/C11, 1/C22, 1/C23 at ν (3, 19)), and the a/b range of the table."""
+    if not 0.0 <= nu <= 0.5:
+        raise InputError(f"Kalker coefficients are tabulated for 0 <= nu <= 0.5, got {nu:g}")
+    ratios, inverse = kalker._table()
+    inv_at_nu = np.tensordot(kalker._lagrange_weights(nu), inverse, axes=1)
+    return ratios, np.ascontiguousarray(inv_at_nu[:, :3].T), ratios[0] * (1 - 1e-12), ratios[-1] * (1 + 1e-12)
+
+
+def _inverse_creepage_coefficients(a_over_b: np.ndarray, nu: float) -> list[np.ndarray]:
+    """[1/C11, 1/C22, 1/C23], each (n,), for a/b (n,): the reciprocals of
+    :func:`kalker.creepage_coefficient_array` (CONTACT interpolates 1/C), with the ν
+    interpolation cached (the per-step hot path); outside the table (or for a bad a/b) that
+    function answers."""
+    ratios, inv, lo, hi = _inverse_coefficients(float(nu))
+    if a_over_b.size and lo <= a_over_b.min() and a_over_b.max() <= hi:   # False for NaN
+        return [np.interp(a_over_b, ratios, inv[k]) for k in range(3)]
+    C = kalker.creepage_coefficient_array(a_over_b, nu)
+    return [1.0 / C[:, 0], 1.0 / C[:, 1], 1.0 / C[:, 2]]
+
+
+def _fill_rows(rows: np.ndarray, a, b, normal_force, creepage, mu, speed, G: float, nu: float,
+               scale, bound: str, flexibility: str) -> None:
+    """Write the kernel parameters of len(rows) patches into rows[:, :N_PARAMS] (see
+    :func:`patch_rows`); the scalar or (n,) inputs broadcast."""
+    if bound not in BOUNDS:
+        raise InputError(f"FASTSIM traction_bound must be one of {BOUNDS}, got {bound!r}")
+    if flexibility not in FLEXIBILITIES:
+        raise InputError(f"FASTSIM flexibility must be one of {FLEXIBILITIES}, got {flexibility!r}")
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    rows[:, 0], rows[:, 1], rows[:, 2] = a, b, normal_force
+    rows[:, 3:6] = creepage
+    rows[:, 6] = mu
+    rows[:, 10] = speed
+    rows[:, 11], rows[:, 12] = scale
+    rows[:, 13] = 1.0 if bound == "elliptic" else 0.0
+    a, b = rows[:, 0], rows[:, 1]
+    r11, r22, r23 = _inverse_creepage_coefficients(a / b, nu)
+    rows[:, 7] = a * r11 * (8.0 / (3.0 * G))
+    rows[:, 8] = a * r22 * (8.0 / (3.0 * G))
+    rows[:, 9] = a * np.sqrt(a / b) * r23 * (math.pi / (4.0 * G))          # π a² / (4 G √(ab) C23)
+    if flexibility == "weighted":
+        L = rows[:, 7:10]
+        c = np.sqrt(a * b)
+        xi, eta, phi = np.abs(rows[:, 3:6]).T
+        norm = np.sqrt(xi ** 2 + eta ** 2 + (c * phi) ** 2)
+        weighted = (L[:, 0] * xi + L[:, 1] * eta + L[:, 2] * phi * c) / np.where(norm > 0, norm, 1.0)
+        L[:] = np.where(norm > 0, weighted, L[:, 0])[:, None]
+
+
+def _batch_size(creepage) -> tuple[np.ndarray, int]:
+    creepage = np.asarray(creepage, dtype=float)
+    if creepage.ndim == 1:
+        creepage = creepage.reshape(1, -1)
+    if creepage.ndim != 2 or creepage.shape[1] != 3:
+        raise InputError(f"FASTSIM creepage must have shape (n, 3), got {creepage.shape}")
+    return creepage, creepage.shape[0]
+
+
 def patch_rows(a, b, normal_force, creepage, mu, speed, G: float, nu: float, *,
                scale: tuple[float, float] = (1.0, 1.0), bound: str = "parabolic",
                flexibility: str = "three") -> np.ndarray:
@@ -61,33 +124,9 @@ def patch_rows(a, b, normal_force, creepage, mu, speed, G: float, nu: float, *,
 
     a, b [m], normal_force [N], mu, speed [m/s]: (n,) arrays or scalars; creepage (n, 3).
     """
-    if bound not in BOUNDS:
-        raise InputError(f"FASTSIM traction_bound must be one of {BOUNDS}, got {bound!r}")
-    if flexibility not in FLEXIBILITIES:
-        raise InputError(f"FASTSIM flexibility must be one of {FLEXIBILITIES}, got {flexibility!r}")
-    creepage = np.atleast_2d(np.asarray(creepage, dtype=float))
-    n = creepage.shape[0]
-    a, b, normal_force, mu, speed = (np.broadcast_to(np.asarray(v, dtype=float), (n,))
-                                     for v in (a, b, normal_force, mu, speed))
-    C = creepage_coefficient_array(a / b, nu)
-    L = np.empty((n, 3))
-    L[:, 0] = 8.0 * a / (3.0 * C[:, 0] * G)
-    L[:, 1] = 8.0 * a / (3.0 * C[:, 1] * G)
-    L[:, 2] = math.pi * a * a / (4.0 * G * np.sqrt(a * b) * C[:, 2])
-    if flexibility == "weighted":
-        c = np.sqrt(a * b)
-        xi, eta, phi = np.abs(creepage).T
-        norm = np.sqrt(xi ** 2 + eta ** 2 + (c * phi) ** 2)
-        weighted = (L[:, 0] * xi + L[:, 1] * eta + L[:, 2] * phi * c) / np.where(norm > 0, norm, 1.0)
-        L[:] = np.where(norm > 0, weighted, L[:, 0])[:, None]
+    creepage, n = _batch_size(creepage)
     rows = np.empty((n, N_PARAMS))
-    rows[:, 0], rows[:, 1], rows[:, 2] = a, b, normal_force
-    rows[:, 3:6] = creepage
-    rows[:, 6] = mu
-    rows[:, 7:10] = L
-    rows[:, 10] = speed
-    rows[:, 11], rows[:, 12] = scale
-    rows[:, 13] = 1.0 if bound == "elliptic" else 0.0
+    _fill_rows(rows, a, b, normal_force, creepage, mu, speed, G, nu, scale, bound, flexibility)
     return rows
 
 
@@ -119,9 +158,11 @@ def solve_batch(a, b, normal_force, creepage, mu, speed, G: float, nu: float, *,
     """FASTSIM for many patches in one kernel launch.
 
     a, b, normal_force, mu, speed: (n,) arrays or scalars; creepage (n, 3). Returns (n, 6):
-    fx [N], fy [N], mz [N m], frictional power [W], n_contact, n_adhesion.
+    fx [N], fy [N], mz [N m], frictional power [W], n_contact, n_adhesion. The parameter rows
+    are written straight into the kernel's reusable packed buffer (no per-call allocation
+    but the result).
     """
-    rows = patch_rows(a, b, normal_force, creepage, mu, speed, G, nu, scale=scale,
-                      bound=bound, flexibility=flexibility)
-    totals, _ = fastsim(rows, nx, ny)
-    return totals[:, :6]
+    creepage, n = _batch_size(creepage)
+    buf = packed_buffer(n)
+    _fill_rows(buf, a, b, normal_force, creepage, mu, speed, G, nu, scale, bound, flexibility)
+    return run_packed(buf, int(nx), int(ny))[:, :6].copy()
