@@ -220,12 +220,22 @@ def shift_onto(values: np.ndarray, old: PatchState, grid: Grid, x_ref: float, y_
                cos_gamma: float, order: int = 1) -> np.ndarray:
     """A field (nx, ny) of the old patch state on the new grid (same element size): element
     (i, j) of the new grid lies at (i + di, j + dj) of the old one, with di, dj from the moves
-    of the grid's corner along the track and over the rail profile; zero outside."""
+    of the grid's corner along the track and over the rail profile (bilinear, or a copy when
+    they are whole numbers: the same lattice); zero outside."""
     from scipy.ndimage import map_coordinates
 
     d = grid.dx
     di = ((x_ref + grid.x0) - (old.x_ref + old.grid.x0)) / d
     dj = (y_r0 - old.y_r0) / (cos_gamma * d)
+    ki, kj = round(di), round(dj)
+    if abs(di - ki) < 1e-6 and abs(dj - kj) < 1e-6:     # the same lattice: copy element by element
+        out = np.zeros(grid.shape, dtype=float)
+        src = values.astype(float)
+        i0, i1 = max(0, -ki), min(grid.nx, src.shape[0] - ki)
+        j0, j1 = max(0, -kj), min(grid.ny, src.shape[1] - kj)
+        if i1 > i0 and j1 > j0:
+            out[i0:i1, j0:j1] = src[i0 + ki:i1 + ki, j0 + kj:j1 + kj]
+        return out
     I, J = np.meshgrid(np.arange(grid.nx) + di, np.arange(grid.ny) + dj, indexing="ij")
     return map_coordinates(values.astype(float), [I, J], order=order, mode="constant", cval=0.0)
 
@@ -289,24 +299,41 @@ def solve_exact_wheels(track: Track, material: ContactMaterial, jobs: list[Wheel
 
 
 def _plan(p: Patch, previous: list[PatchState], d: float) -> PatchState:
-    """The grid of a patch: the shape of the matching previous patch if the patch fits it,
-    else the required shape + 15 %; the previous state attached for the warm starts."""
-    nx, ny, s_c = required_shape(p, d)
+    """The grid of a patch. A patch that continues one of the last step (reference points
+    closer than _MATCH_DISTANCE on the rail) keeps that grid's shape and its lattice of
+    elements on the rail (the grid's corner fixed along the track from the wheelset centre
+    and on the rail profile), so that the last tractions map element to element; the lattice
+    moves by whole elements when the patch no longer fits, and the shape grows (required + 15 %)
+    when it is too small. A new patch gets the required shape + 15 %, centred on it."""
+    nx_req, ny_req, s_c = required_shape(p, d)
+    c = math.cos(p.contact_angle)
+    x_ref = float(p.point[0])
     match = None
     if previous:
         best = min(previous, key=lambda q: abs(q.y_rail - p.y_rail))
         if abs(best.y_rail - p.y_rail) < _MATCH_DISTANCE:
             match = best
-    if match is not None and match.grid.nx >= nx and match.grid.ny >= ny:
+    if match is not None and match.grid.nx >= nx_req and match.grid.ny >= ny_req:
         nx, ny = match.grid.nx, match.grid.ny
     else:
-        nx, ny = int(math.ceil(1.15 * nx)), int(math.ceil(1.15 * ny))
+        nx, ny = int(math.ceil(1.15 * nx_req)), int(math.ceil(1.15 * ny_req))
         if match is not None:
             nx, ny = max(nx, match.grid.nx), max(ny, match.grid.ny)
-    c = math.cos(p.contact_angle)
-    grid = centred_grid(nx, ny, d, s_c)
-    st = PatchState(grid=grid, y_rail=p.y_rail, x_ref=float(p.point[0]), y_r0=p.y_rail + grid.y0 * c,
-                    cos_gamma=c, contact_angle=p.contact_angle)
+    ideal = centred_grid(nx, ny, d, s_c)
+    x_corner, y_r0 = x_ref + ideal.x0, p.y_rail + ideal.y0 * c        # of the centred grid
+    if match is not None:
+        old_x, old_y = match.x_ref + match.grid.x0, match.y_r0
+        kept = Grid(old_x - x_ref, (old_y - p.y_rail) / c, d, d, nx, ny)
+        fits = (kept.x0 <= -0.5 * nx_req * d and kept.x0 + nx * d >= 0.5 * nx_req * d
+                and kept.y0 <= s_c - 0.5 * ny_req * d and kept.y0 + ny * d >= s_c + 0.5 * ny_req * d)
+        if fits:
+            x_corner, y_r0 = old_x, old_y
+        else:   # whole elements of the old lattice
+            x_corner = old_x + round((x_corner - old_x) / d) * d
+            y_r0 = old_y + round((y_r0 - old_y) / (c * d)) * c * d
+    grid = Grid(x_corner - x_ref, (y_r0 - p.y_rail) / c, d, d, nx, ny)
+    st = PatchState(grid=grid, y_rail=p.y_rail, x_ref=x_ref, y_r0=y_r0, cos_gamma=c,
+                    contact_angle=p.contact_angle)
     st.previous = match
     return st
 
@@ -327,7 +354,7 @@ def _gaps(track: Track, jobs: list[WheelJob], plans, d: float) -> None:
         boxes[w] = [min(b[0], x0), max(b[1], x0 + g.nx * g.dx), min(b[2], st.y_r0),
                     max(b[3], st.y_r0 + g.ny * g.dy * c)]
     boxes = [tuple(b) + (0.5 * d,) if np.isfinite(b[0]) else (0.0, 1.0, 0.0, 1.0, 0.5 * d) for b in boxes]
-    tables = kernel_tables([j.wheel for j in jobs], [j.rail for j in jobs], boxes)
+    tables = _tables(jobs, boxes)
     h, _normal, _partner, iters = gap_from_rail(np.stack(rows), tables)
     for k, (w, p, st) in enumerate(plans):
         g = st.grid
@@ -341,6 +368,26 @@ def _gaps(track: Track, jobs: list[WheelJob], plans, d: float) -> None:
                                   f"along the rail normal at {int(np.sum(failed & near))} grid points next to the overlap")
             hk[failed] = 1.0
         st.gap = hk
+
+
+_PROFILE_TABLES: dict = {}
+
+
+def _tables(jobs: list[WheelJob], boxes) -> tuple:
+    """The gap kernel's tables: the profile tables of :func:`railti.model.surfaces.kernel_tables`
+    (built once per profile pair and wheel count), this step's wheel and rail irregularities."""
+    key = tuple((id(j.wheel.profile), id(j.rail.profile)) for j in jobs)
+    if key not in _PROFILE_TABLES:
+        _PROFILE_TABLES.clear()
+        _PROFILE_TABLES[key] = (kernel_tables([j.wheel for j in jobs], [j.rail for j in jobs], boxes),
+                                [(j.wheel.profile, j.rail.profile) for j in jobs])   # keeps the ids alive
+    wheel_tab, wheel_meta, _w, rail_tab, rail_meta, _r, _m = _PROFILE_TABLES[key][0]
+    irr = [j.rail.table(*box) for j, box in zip(jobs, boxes)]
+    rail_irr = np.zeros((len(jobs), max(g.shape[0] for g, _ in irr), max(g.shape[1] for g, _ in irr)))
+    for k, (g, _meta) in enumerate(irr):
+        rail_irr[k, :g.shape[0], :g.shape[1]] = g
+    return (wheel_tab, wheel_meta, np.stack([j.wheel.table() for j in jobs]), rail_tab, rail_meta,
+            rail_irr, np.stack([m for _, m in irr]))
 
 
 def _normal(track, job: WheelJob, p: Patch, st: PatchState, material, d: float, label: str) -> None:
@@ -412,8 +459,6 @@ def _previous_traction(st: PatchState):
     if prev is None or prev.tangential is None:
         return None
     t = prev.tangential
-    if prev.grid == st.grid and prev.x_ref == st.x_ref and prev.y_r0 == st.y_r0:
-        return t
     move = dict(old=prev, grid=st.grid, x_ref=st.x_ref, y_r0=st.y_r0, cos_gamma=st.cos_gamma)
     zero = np.zeros(st.grid.shape)
     adhesion = shift_onto(t.adhesion.astype(float), order=0, **move) > 0.5
