@@ -39,10 +39,11 @@ def _rigid_patch(track, case):
     return replace(pose, vertical=vertical), active
 
 
-def test_hertz_reference_point_is_nearer_the_exact_pressure_centre(track):
-    # The Hertz path puts its ellipse at the load centre of the rigid overlap (rule "load",
-    # Winkler weighting), not at CONTACT's point. Independent check on the centred wheelset
-    # (position 0, the 17 mm merged patch): the centre of the exact NORM pressure, mapped to the
+def test_load_reference_point_is_nearer_the_exact_pressure_centre(track):
+    # The reference-point rule "load" (the load centre of the rigid overlap, Winkler
+    # weighting; an option of wheel_rail.combine) against CONTACT's. Independent check on the
+    # centred wheelset (position 0, the 17 mm merged patch): the centre of the exact NORM
+    # pressure, mapped to the
     # rail (y_r = y_ref + s cosγ on the tangent plane), lies nearer the load point (0.2 mm) than
     # CONTACT's (0.49 mm); the load point is 0.66 mm from CONTACT's, within 0.17 mm at the
     # other positions (README). 0.3 mm: the issue's contact-point tolerance.
@@ -67,9 +68,10 @@ def test_rail_origin_from_gauge(track):
 @pytest.mark.parametrize("k", range(21))
 def test_contact_geometry_vs_contact(track, k):
     # CONTACT's reference point is a property of the rigid overlap (squared-overlap weighted
-    # centre, weighted mean inclination; wheel_rail.reference_point, rule "contact", the
-    # exact path's). Position 0 (centred wheelset) is the hard one: two gap minima 8 um apart
-    # merge into one 17 mm wide patch, and the deepest point lies 1.4 mm from CONTACT's point.
+    # centre, weighted mean inclination; wheel_rail.reference_point, rule "contact", used by
+    # both the Hertz and the exact path). Position 0 (centred wheelset) is the hard one: two
+    # gap minima 8 um apart merge into one 17 mm wide patch, and the deepest point lies
+    # 1.4 mm from CONTACT's point.
     # The issue's tolerances: 0.3 mm on the rail, 2 mrad.
     case, ref = CASES[k], CASES[k]["ref"]
     _pose, active = _rigid_patch(track, case)
@@ -353,11 +355,11 @@ def test_cant_is_the_uncanted_problem_with_gravity_turned(track, side):
     # e_v·F(z) with e_v = (0, sin φ, cos φ). Two independent routes to the loaded position:
     # the solver's own load iteration with cant, and brentq on e_v·F(z) = 10 kN over
     # uncanted solves at prescribed z. They agree to 2 nm (the iteration stops at 1e-4 of the
-    # load: 1e-4 · (2/3) · 22 um overlap = 1.5 nm), and the forces there to 3e-4 relative
+    # load: 1e-4 · (2/3) · 22 um overlap = 1.5 nm), and the forces there to 1e-4 relative
     # (the load iteration places the wheel with the deepest points' contact angles and scales
-    # the normal forces to the reference points' angles, up to 1.1e-4 apart here; the
-    # prescribed position takes the normal forces from the overlap); the level-frame force is
-    # the track one rotated by φ.
+    # the normal forces to the reference points' angles, 4e-5 apart here; the prescribed
+    # position takes the normal forces from the overlap); the level-frame force is the track
+    # one rotated by φ.
     from scipy.optimize import brentq
 
     from railti.model.wheelset_forces import level_frame
@@ -377,7 +379,7 @@ def test_cant_is_the_uncanted_problem_with_gravity_turned(track, side):
     z_root = brentq(gravity_load, z0 - 2e-6, z0 + 2e-6, xtol=1e-13)
     assert z_root == pytest.approx(z0, abs=2e-9)
     np.testing.assert_allclose(_uncanted_at(track, pose, motion, side, z0).force_track,
-                               canted.force_track, rtol=3e-4, atol=0.05)
+                               canted.force_track, rtol=1e-4, atol=0.05)
     # and the cant matters: at the same load the uncanted wheel sits 60-70 nm higher (its
     # normal force 1/cos φ smaller), far beyond the 2 nm agreement above
     flat = solve_wheel(track, MATERIAL, pose, motion, side, ContactSettings(), vertical_force=1e4)

@@ -551,14 +551,14 @@ def reference_point(track: Track, patch: Patch, vertical: float,
                     rule: str = "contact") -> tuple[float, float | None]:
     """(wheel slice y_w [m], contact angle [rad] or None) of a patch's contact reference point.
 
-    ``rule = "contact"``: as CONTACT defines it, the centre of gravity of the rigid
+    ``rule = "contact"`` (railti's): as CONTACT defines it, the centre of gravity of the rigid
     interpenetration weighted with the squared overlap, and the same-weighted mean of the rail
-    inclination over the patch (used with the exact solvers, which take any reference point).
-    ``rule = "load"``: the centre of the normal force in the strip (Winkler) approximation of
-    the rigid overlap, weight d^(3/2) per slice (its overlap length ∝ √d times its parabolic
-    depth), angle None: that of the rail at the point. An equivalent Hertz ellipse is best
-    placed there, at the bulk of the load: on the centred Manchester wheelset it lies 0.2 mm
-    from the exact pressure centre, CONTACT's point 0.49 mm (tests/test_wheelset.py).
+    inclination over the patch. ``rule = "load"``: the centre of the normal force in the strip
+    (Winkler) approximation of the rigid overlap, weight d^(3/2) per slice (its overlap
+    length ∝ √d times its parabolic depth), angle None: that of the rail at the point; nearer
+    the bulk of the load (on the centred Manchester wheelset 0.2 mm from the exact pressure
+    centre, CONTACT's point 0.49 mm; tests/test_wheelset.py), which may suit an equivalent
+    Hertz ellipse on a wide, lop-sided overlap.
 
     A slice with vertical overlap d(y) against a wheel circle of radius R overlaps where
     d − x²/2R > 0, and ∫ (d − x²/2R)² dx = (16/15) d^(5/2) √(2R): so each sampled slice of

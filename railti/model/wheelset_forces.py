@@ -8,11 +8,13 @@ load with the roll angle as given (as CONTACT does for the Manchester benchmark)
 vertical force of the patches, Σ (N cosγ + F_s sinγ), equals the load, iterated with the
 tangential forces.
 
-Contact points (:func:`railti.model.wheel_rail.reference_point`): the exact solvers work on
-CONTACT's reference point and contact angle (squared-overlap weighted), a Hertz patch sits at
-the load centre of its rigid overlap (Winkler weighting) with the rail's angle there; the two
-differ where the overlap is wide and lop-sided (0.66 mm on the centred Manchester wheelset,
-≤ 0.17 mm at its other positions).
+Contact points (:func:`railti.model.wheel_rail.reference_point`): both the exact and the
+Hertz path work on CONTACT's reference point and contact angle (squared-overlap weighted),
+so the two report the same geometry. (The load centre of the rigid overlap, rule "load",
+would suit a Hertz ellipse on a wide, lop-sided overlap better — 0.66 mm from CONTACT's point
+on the centred Manchester wheelset, ≤ 0.17 mm at its other positions — but gives a contact
+angle further from the deepest point's than the contact table of railti.model.track_contact
+uses.)
 
 Cant (superelevation): positions and forces are in the track frame, which the cant rolls by
 φ about the track centreline (DESIGN.md §3, :mod:`railti.model.track_geometry`: φ > 0 raises
@@ -155,10 +157,8 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
                 if vertical_force is not None:
                     st["vertical"] = solve_vertical(fresh, vertical_force, material,
                                                     st["tangential_vertical"], st["tilt"])
-                # the exact solvers on CONTACT's reference point; a Hertz ellipse at the load
                 st["patches"] = combine(track, st["pose"], fresh, st["vertical"],
-                                        settings.combine_distance if exact else 0.0,
-                                        reference="contact" if exact else "load")
+                                        settings.combine_distance if exact else 0.0)
                 st["here"] = replace(st["pose"], vertical=st["vertical"])
                 patch_creepages(track, st["here"], st["motion"], st["patches"])
             targets = _normal_targets(st["patches"], material, vertical_force,
