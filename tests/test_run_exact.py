@@ -51,6 +51,7 @@ def exact_run():
     sim = Simulation(parse_scenario_text(scenario_text()))
     records = []
     summary = sim.run(records.append, n_steps=150)
+    sim.final_correction = dict(sim.contact.correction)
     return sim, records, summary
 
 
@@ -107,6 +108,70 @@ def test_exact_wheel_at_a_static_pose_matches_solve_wheelset(exact_run):
             assert np.allclose(p.creepage, q.creepage, rtol=1e-6, atol=1e-9)
 
 
+SURFACES = {
+    "corrugation": "[[rail_corrugation]]\nwavelength = 0.06\namplitude = 2.0e-5\nphase = 0.4\nstart = 10.0\n"
+                   "length = 5.0\ntaper = 0.1\nrails = [\"left\"]",
+    "out_of_round": "[[wheel_out_of_round]]\nwheelsets = [1]\norder = 7\namplitude = 2.0e-5\nphase = 0.3",
+}
+
+
+@pytest.mark.parametrize("kind", sorted(SURFACES))
+def test_surface_irregularities_enter_the_exact_gap_as_in_the_surface_models(kind):
+    # The run's providers (corrugation along the track from its section start, out-of-round
+    # at the wheel's material angle, the table's conventions) against the lead's surface
+    # models given to solve_wheelset: RailSurface with the same corrugation at the phase of
+    # the wheelset's track position, WheelSurface with the harmonic turned by order × pitch.
+    # Left wheel, NORM at a prescribed approach: a 20 µm irregularity against an 80 µm overlap
+    # changes N by tens of %, the two paths must agree as without irregularities (0.2 %).
+    from railti.model.surfaces import Corrugation, Harmonic, RailSurface, WheelSurface
+
+    sim = Simulation(parse_scenario_text(scenario_text(run="distance = 0.6\ntime_step = 1.0e-4")
+                                         + SURFACES[kind]))
+    contact, tab, track, material = sim.contact, sim.table, sim.wheel_track, sim.material
+    y = 0.0
+    roll_t, z_t = np.interp(y, tab.lateral, tab.roll), np.interp(y, tab.lateral, tab.vertical)
+    pose = Pose(y, z_t - 8e-5, roll_t, 0.0)
+    motion = Motion(speed=30.0, pitch_rate=30.0 / 0.46)
+    kin = _kinematics(pose, motion)
+    lam0, pitch = 12.3451, 0.8
+    kin.station[:] = lam0
+    kin.angles[0, 1] = pitch
+    jobs = [contact._job(kin, RailInputs.zero(1), 0, 0)]
+    jobs[0].speed, jobs[0].previous = 0.0, []
+    got = solve_exact_wheels(track, material, jobs, ExactSettings(wheelsets=(0,), element_size=ELEMENT), mode="steady")
+    n_got = sum(p.normal_force for p in got[0])
+    surfaces = {}
+    if kind == "corrugation":
+        phase = 0.4 + 2.0 * np.pi * (lam0 - 10.0) / 0.06
+        surfaces["rail_surface"] = RailSurface(track.rail, [Corrugation(0.06, 2.0e-5, phase)])
+    else:
+        surfaces["wheel_surface"] = WheelSurface(track.wheel, track.nominal_radius, [Harmonic(7, 2.0e-5, 0.3 + 7 * pitch)])
+    settings = ContactSettings(normal="exact", tangential="exact", element_size=ELEMENT)
+    ref = solve_wheelset(track, material, pose, motion, settings, wheels=("left",), **surfaces)["left"]
+    ideal = solve_wheelset(track, material, pose, motion, settings, wheels=("left",))["left"]
+    n_ref = sum(p.normal_force for p in ref.patches)
+    n_ideal = sum(p.normal_force for p in ideal.patches)
+    assert abs(n_ref / n_ideal - 1.0) > 0.1           # the irregularity matters here
+    assert n_got == pytest.approx(n_ref, rel=2e-3)
+
+
+def test_lifted_wheel_carries_no_force_and_is_flagged(exact_run):
+    # 0.2 mrad of extra roll lifts the left wheel (test above): the step-end forces are zero and
+    # flagged, and the stages inside the next step give that wheel no force either.
+    sim = exact_run[0]
+    contact, tab = sim.contact, sim.table
+    y = 0.002
+    roll_t, z_t = np.interp(y, tab.lateral, tab.roll), np.interp(y, tab.lateral, tab.vertical)
+    kin = _kinematics(Pose(y, z_t - 8e-5, roll_t + 2e-4, 0.0), Motion(speed=30.0, pitch_rate=30.0 / 0.46))
+    f = contact.evaluate_step(kin, 0)
+    assert not f.in_contact[0, 0] and np.all(f.force[0, 0] == 0.0) and not contact.last.in_contact[0, 0]
+    assert f.in_contact[0, 1] and f.force[0, 1, 2] > 1e4 and contact.last.p0[0, 1] > 5e8
+    stage = contact.evaluate(kin)
+    assert np.all(stage.force[0, 0] == 0.0)
+    # the right wheel inside a stage: table + correction = the exact force at the same state
+    assert stage.force[0, 1] == pytest.approx(f.force[0, 1], rel=1e-9, abs=1e-6)
+
+
 def test_short_run_with_exact_wheelset_against_the_table(exact_run):
     # At every recorded state the exact wheelset's forces against the run's own tabulated
     # Hertz + FASTSIM contact evaluated at that same state. Normal forces: Hertz's ellipse from
@@ -130,24 +195,24 @@ def test_short_run_with_exact_wheelset_against_the_table(exact_run):
         # the table's wheelsets are the table's forces
         assert r.force[2:] == pytest.approx(f.force[1:].reshape(-1, 3), rel=1e-9, abs=1e-6)
     # the correction held over the stages is F_exact − F_table of the last step
-    (dF, _dM) = sim.contact.correction[(0, 0)]
+    (dF, _dM) = sim.final_correction[(0, 0)]
     assert np.all(np.isfinite(dF)) and abs(dF[2]) < 0.05 * records[-1].normal[0]
 
 
 def test_run_is_repeatable_and_steps_start_from_steady_rolling(exact_run):
-    # A second run resets the traction history (step 0 settles from the steady solution): the
-    # same first steps to round-off.
+    # A second run from the same state resets the traction history (step 0 settles from the
+    # steady solution): the same first steps to round-off.
     sim, records, _ = exact_run
     again = []
-    sim.run(again.append, n_steps=3)
+    sim.run(again.append, y0=records[0].y, n_steps=3)
     for a, b in zip(again, records[:4]):
         assert a.force == pytest.approx(b.force, rel=1e-7, abs=1e-6)
 
 
-def test_tang_failure_stops_the_run_naming_step_wheel_and_residual(monkeypatch):
+def test_tang_failure_stops_the_run_naming_step_wheel_and_residual(monkeypatch, exact_run):
     from railti.model.contact import tang
 
-    sim = Simulation(parse_scenario_text(scenario_text()))
+    sim, first, _ = exact_run
     armed = {"on": False}
     real = tang.solve_transient
 
@@ -163,7 +228,7 @@ def test_tang_failure_stops_the_run_naming_step_wheel_and_residual(monkeypatch):
 
     monkeypatch.setattr(tang, "solve_transient", failing)
     records = []
-    summary = sim.run(observer, n_steps=5)
+    summary = sim.run(observer, y0=first[0].y, n_steps=5)
     assert summary.error is not None and isinstance(sim.error, SolverError)
     assert summary.error.startswith("step ") and sim.wheel_names[0] in summary.error
     assert "residual 3.00e-02" in summary.error and sim.error.residual == 0.03
@@ -173,7 +238,7 @@ def test_tang_failure_stops_the_run_naming_step_wheel_and_residual(monkeypatch):
 def test_hdf5_recorder_keeps_working_with_exact_contact(tmp_path, exact_run):
     from railti.commands.run import Hdf5Recorder
 
-    sim = exact_run[0]
+    sim, first, _ = exact_run
     rec = Hdf5Recorder(str(tmp_path / "run.h5"), sim)
     records = []
 
@@ -181,7 +246,7 @@ def test_hdf5_recorder_keeps_working_with_exact_contact(tmp_path, exact_run):
         records.append(r)
         rec.add(r)
 
-    sim.run(both, n_steps=4)
+    sim.run(both, y0=first[0].y, n_steps=4)
     rec.close()
     with h5py.File(tmp_path / "run.h5") as f:
         normal = f["contact/normal"][()]

@@ -42,10 +42,11 @@ the rails and are the next step's first RK4 stage. Evaluating the exact problem 
 stage would cost four times as much (and TANG's transient state would have to be rewound per
 stage); the held correction is what fits the real-time budget.
 
-Accuracy of the discretisation (S1002 / UIC60, wheelset 1 of the Manchester coach at its
-static equilibrium, measured with railti; see tests/test_run_exact.py and the benchmark):
-NORM normal force at 0.5 mm elements within 0.05 % of 0.2 mm (1 mm: 0.35 %); Hertz (the
-table) within 2 % of NORM on the tread. Transient TANG converges to a steady state that
+Accuracy of the discretisation (S1002 / UIC60, wheelset 1 of the Manchester coach at the
+default scenario's static equilibrium, steady TANG, measured by benchmarks/bench_run.py):
+against 0.2 mm elements, 0.5 mm gives N +0.03 %, F_x +1.4 %, F_y +1.4 % (left) / +3.1 % (right
+wheel, smaller patch); 1 mm gives N +0.11 %, F_y +3.9 % / +8.9 %. Hertz (the table) lies within
+2 % of NORM in N on the tread. Transient TANG converges to a steady state that
 depends on the rolling distance per step dq (Kalker's backward difference in time): at
 dq = 3 mm (30 m/s, 1e-4 s) F_x is 11 % and F_y 3.5 % above the 0.2 mm steady solution in partial
 slip, at dq = 1 mm (``substeps = 3``) 2.5 % and 1 %, at dq = 0.5 mm 0.5 % and 0.3 %.
@@ -83,9 +84,10 @@ _SETTLE_STEPS = 40                           # transient steps at most to settle
 _SETTLE_TOL = 1e-3                           # relative force change that ends the settling
 # solver tolerances of a time-stepping run (the solvers' defaults, 1e-10 and 1e-8, are for
 # single cases): changing them to these moved the forces of wheelset 1 over 80 steps of the
-# default scenario by < 0.01 N (of 70 kN normal, ~1 kN creep forces) and cut NORM + TANG by 30 %
-_NORM_TOL = 1e-7      # relative change of the pressure
-_TANG_TOL = 1e-5      # slip in adhesion relative to the largest slip
+# default scenario by < 0.07 N (of 70 kN normal, ~1 kN creep forces; 1e-7 / 1e-5: < 0.01 N)
+# and cut the time of NORM + TANG by 40 % (1e-7 / 1e-5: 30 %)
+_NORM_TOL = 1e-6      # relative change of the pressure
+_TANG_TOL = 1e-4      # slip in adhesion relative to the largest slip
 
 
 @dataclass(frozen=True)
