@@ -153,10 +153,10 @@ def test_window_solution_equals_the_full_grid(prescribed, monkeypatch):
     grid = Grid.hertzian(hz.a, hz.b, 48, 48, 3.0)
     h = grid.quadratic_gap(1.0, 2.0)
     kw = {"force": 1.0e4} if prescribed == "force" else {"approach": hz.approach}
-    windowed = solve_normal(grid, h, STEEL, **kw)
+    windowed = solve_normal(grid, h, STEEL, tol=1e-10, **kw)
     assert norm._window(grid, h < windowed.approach) is not None  # the box was used
     monkeypatch.setattr(norm, "_WINDOW_SHARE", 0.0)  # no box is small enough: full grid
-    full = solve_normal(grid, h, STEEL, **kw)
+    full = solve_normal(grid, h, STEEL, tol=1e-10, **kw)
     np.testing.assert_array_equal(windowed.contact, full.contact)
     np.testing.assert_allclose(windowed.pressure, full.pressure, atol=1e-8 * full.pmax)
     assert windowed.approach == pytest.approx(full.approach, rel=1e-8)

@@ -234,8 +234,8 @@ def test_solve_on_the_contact_window_equals_the_full_grid(problem, monkeypatch):
     # TANG solves on the bounding box of the contact area (plus a margin) when it is small
     # against the grid: tractions vanish outside the contact, so the restricted operator is
     # the same and only the preconditioner differs. On a grid of ±2.5 semi-axes (contact box
-    # ~17 % of the grid) the windowed and full-grid solutions (both to the default tolerance
-    # 1e-8 on the slip) agree to 1e-6 of μ p_max, in partial slip.
+    # ~17 % of the grid) the windowed and full-grid solutions (both to tolerance 1e-8 on the
+    # slip) agree to 1e-6 of μ p_max, in partial slip.
     from railti.model.contact import tang
 
     hz = hertz.solve_force(1.0, 1.0, 1.0e4, STEEL)
@@ -246,11 +246,11 @@ def test_solve_on_the_contact_window_equals_the_full_grid(problem, monkeypatch):
 
     def solve():
         if problem == "steady":
-            return solve_steady(normal, STEEL, 0.3, (5e-4, 0.0, 0.0))
+            return solve_steady(normal, STEEL, 0.3, (5e-4, 0.0, 0.0), tol=1e-8)
         # two steps of 0.4 mm from rest at ξ = 3e-3: the leading part adheres, the rest slips
-        first = solve_transient(normal, STEEL, 0.3, (3e-3, 0.0, 0.0), dt=4e-4, speed=1.0)
+        first = solve_transient(normal, STEEL, 0.3, (3e-3, 0.0, 0.0), dt=4e-4, speed=1.0, tol=1e-8)
         return solve_transient(normal, STEEL, 0.3, (3e-3, 0.0, 0.0), dt=4e-4, speed=1.0,
-                               previous=first)
+                               previous=first, tol=1e-8)
 
     windowed = solve()
     monkeypatch.setattr(tang, "_WINDOW_SHARE", 0.0)  # every box is "too large": full grid

@@ -34,6 +34,12 @@ from railti.model.contact.halfspace import halfspace
 from railti.model.materials import ContactMaterial
 
 
+#: default tolerance on the relative pressure change Σ|Δp| / Σp of an iteration: force,
+#: approach and p_max then lie within ~1e-9 of the converged values (wheelset patches; 1e-10
+#: took 4 more iterations)
+TOL = 1e-8
+
+
 @dataclass(frozen=True)
 class NormalSolution:
     """Solution of NORM (SI units; arrays of the grid's shape (nx, ny)).
@@ -58,7 +64,7 @@ class NormalSolution:
 
 
 def solve_normal(grid: Grid, h, material: ContactMaterial, *, force: float | None = None,
-                 approach: float | None = None, normals=None, initial=None, tol: float = 1e-10,
+                 approach: float | None = None, normals=None, initial=None, tol: float = TOL,
                  max_iter: int = 1000) -> NormalSolution:
     """Solve the normal contact problem with a prescribed ``force`` [N] or ``approach`` [m].
 

@@ -105,6 +105,12 @@ class TangentialSolution:
         return np.hypot(self.px, self.py)
 
 
+#: default tolerance on the slip residual (max |S| in adhesion, |S·t| in slip, relative to the
+#: largest slip). 1e-6 would leave forces within ~1e-7 μFn with 20 % fewer GMRES iterations, but
+#: the CONTACT reference tests ask for symmetry to 1e-9 Fn and inverted creepages to 1e-8
+TOL = 1e-8
+
+
 # -- problem set-up ---------------------------------------------------------------------------
 
 def _check(normal: NormalSolution, material: ContactMaterial):
@@ -255,15 +261,15 @@ def _origin(grid: Grid) -> Grid:
 
 def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage, *,
                  speed: float = 1.0, dq: float | None = None, spin_field=None, initial=None,
-                 tol: float = 1e-8) -> TangentialSolution:
+                 tol: float = TOL) -> TangentialSolution:
     """Steady rolling with creepages ``creepage`` = (ξ, η, φ) [-, -, 1/m] given.
 
     normal: NORM solution on the grid; mu: friction coefficient or :class:`Friction`; speed:
     rolling speed V [m/s] (only scales the frictional power); dq: rolling distance per step of
     the discretisation [m], default the element length dx as in CONTACT; spin_field: optional
     spin per element (nx, ny) [1/m] where the geometry makes it vary; initial: a previous
-    solution to start from (warm start). The solve runs on the bounding box of the contact
-    area (tractions vanish outside it).
+    solution to start from (warm start); tol: see :data:`TOL`. The solve runs on the bounding
+    box of the contact area (tractions vanish outside it).
     """
     _check(normal, material)
     friction = Friction.of(mu)
@@ -281,7 +287,7 @@ def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage
 
 
 def solve_shift(normal: NormalSolution, material: ContactMaterial, mu, shift, *, previous=None,
-                initial=None, tol: float = 1e-8) -> TangentialSolution:
+                initial=None, tol: float = TOL) -> TangentialSolution:
     """Transient shift (Cattaneo): rigid shift ``shift`` = (wx, wy) [m] of the wheel relative
     to the rail in one step, from the ``previous`` traction state (default: no traction).
 
@@ -319,7 +325,7 @@ def _window_with(normal: NormalSolution, previous) -> _Window:
 
 def solve_transient(normal: NormalSolution, material: ContactMaterial, mu, creepage, *, dt: float,
                     speed: float, previous: TangentialSolution | None = None, spin_field=None,
-                    tol: float = 1e-8) -> TangentialSolution:
+                    tol: float = TOL) -> TangentialSolution:
     """One step of transient rolling (paper Eq. 47) of duration ``dt`` [s] at speed V [m/s].
 
     S = c·dq + A p(t) − B p(t − dt), dq = V dt, with c the rigid slip of ``creepage`` and B the
