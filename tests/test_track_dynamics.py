@@ -336,3 +336,75 @@ def test_axial_and_torsion_bars_free_free_frequencies():
         f = np.sqrt(np.abs(sl.eigh(K, M, eigvals_only=True, subset_by_index=[0, 3]))) / (2 * np.pi)
         c = np.sqrt(stiffness / inertia)
         np.testing.assert_allclose(f[1:], np.arange(1, 4) * c / (2 * L), rtol=3e-5)
+
+
+def _pointwise_rail_top(model, rail, lam, head_height):
+    """(3, 2) rail top state from TrackMesh.point (scalar shape functions), the reference of
+    the batched TrackModel.rail_top_states."""
+    d, w = model.mesh.point(rail, lam - model.origin)
+    out = np.empty((3, 2))
+    for k, x in enumerate((model.u, model.v, model.a)):
+        out[k] = (w[2] @ x[d[2]], w[1] @ x[d[1]] - head_height * (w[3] @ x[d[3]]))
+    return out
+
+
+def test_batched_points_equal_pointwise_interpolation():
+    # TrackMesh.points evaluates the shape functions as expanded cubics in one product; it
+    # must give the DOFs and, to rounding (1e-13 of the largest weight), the weights of
+    # TrackMesh.point (the scalar Hermite/Timoshenko formulas), on both rails, at nodes and
+    # at both window ends.
+    mesh = TrackModel(window=6.0, absorbing_length=1.0).mesh
+    rng = np.random.default_rng(5)
+    x = np.concatenate([rng.uniform(0.0, mesh.length, 40), [0.0, mesh.element_length, mesh.length]])
+    rail = rng.integers(0, 2, x.size)
+    dofs, wts = mesh.points(rail, x)
+    for k in range(x.size):
+        d, w = mesh.point(int(rail[k]), float(x[k]))
+        assert np.array_equal(dofs[k], d)
+        assert np.abs(wts[k] - w).max() <= 1e-13 * np.abs(w).max()
+    d3, w3 = mesh.points(rail, x, (2, 1, 3))
+    assert np.array_equal(d3, dofs[:, [2, 1, 3]]) and np.array_equal(w3, wts[:, [2, 1, 3]])
+
+
+def test_rail_top_states_equal_pointwise_sampling():
+    # The batched rail-top sampling of the vehicle run against the point-by-point one, on a
+    # window in motion (displacement, velocity and acceleration all non-zero): same
+    # interpolation, different summation order, so 1e-12 of the largest value per row.
+    model = TrackModel(window=12.0)
+    loads = [(0, -1.3, [2e3, 1e4, -8e4], 200.0), ("left", 1.2, [0.0, -5e3, -7e4], -100.0)]
+    for _ in range(20):
+        model.step(1e-4, loads)
+    rng = np.random.default_rng(11)
+    lams = rng.uniform(model.origin, model.origin + model.mesh.length, 9)
+    rails = rng.integers(0, 2, 9)
+    got = model.rail_top_states(rails, lams, head_height=0.091)
+    ref = np.stack([_pointwise_rail_top(model, int(r), lam, 0.091) for r, lam in zip(rails, lams)], axis=1)
+    assert got.shape == (3, 9, 2)
+    for k in range(3):
+        assert np.abs(got[k] - ref[k]).max() <= 1e-12 * np.abs(ref[k]).max()
+    with pytest.raises(InputError, match="rail index"):
+        model.rail_top_states(np.array([0, 2]), np.array([0.0, 0.1]), head_height=0.091)
+    with pytest.raises(InputError, match="outside the window"):
+        model.rail_top_states(np.array([0]), np.array([model.origin - 0.5]), head_height=0.091)
+    with pytest.raises(InputError, match="one length"):
+        model.rail_top_states(np.array([0, 1]), np.array([0.0]), head_height=0.091)
+
+
+def test_load_vector_equals_pointwise_consistent_loads():
+    # The vectorised load vector against Σ weights·(Fx, Fy, Fz, Mx) built load by load from
+    # TrackMesh.point (1e-13 of the largest nodal load); a non-finite load is rejected.
+    model = TrackModel(window=12.0)
+    loads = [(0, -1.3, [2e3, 1e4, -8e4], 200.0), ("left", 1.2, (0.0, -5e3, -7e4)),
+             (1, 0.0, np.array([1.0, 2.0, 3.0]), 4.0)]
+    ref = np.zeros(model.mesh.size)
+    for load in loads:
+        d, w = model.mesh.point(0 if load[0] == 0 else 1, load[1] - model.origin)
+        coeff = [*load[2], load[3] if len(load) == 4 else 0.0]
+        for row in range(4):
+            np.add.at(ref, d[row], w[row] * coeff[row])
+    got = model.load_vector(loads)
+    assert np.abs(got - ref).max() <= 1e-13 * np.abs(ref).max()
+    with pytest.raises(InputError, match="not finite"):
+        model.load_vector([(0, 0.0, [0.0, np.nan, 1.0])])
+    with pytest.raises(InputError, match="outside the window"):
+        model.load_vector([(0, 100.0, [0.0, 0.0, 1.0])])

@@ -48,6 +48,7 @@ from railti.model.track_fe import RAILS, ROLL, V, W, TrackMesh, assemble, end_da
 from railti.model.track_params import TrackParams
 
 _VERTICAL, _LATERAL, _ROLL = 2, 1, 3       # rows of TrackMesh.point
+_TOP_ROWS = (_VERTICAL, _LATERAL, _ROLL)
 
 
 class BandedCholesky:
@@ -163,30 +164,64 @@ class TrackModel:
                              f"[{self.origin:.3f}, {self.origin + self.mesh.length:.3f}] m")
         return x
 
+    def _parse_loads(self, loads) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rails (m,), local x (m,), coefficients (m, 4) = Fx, Fy, Fz, moment_x) of a load list."""
+        if any(len(load) not in (3, 4) for load in loads):
+            raise InputError("track: a load is (rail, λ, force[3]) or (rail, λ, force[3], moment_x)")
+        coeff = np.zeros((len(loads), 4))
+        try:
+            coeff[:, :3] = [load[2] for load in loads]
+        except (TypeError, ValueError):
+            raise InputError(f"track: force must be 3 numbers (Fx, Fy, Fz), got "
+                             f"{[load[2] for load in loads]!r}") from None
+        try:
+            coeff[:, 3] = [load[3] if len(load) == 4 else 0.0 for load in loads]
+            lam = np.array([load[1] for load in loads], dtype=float)
+        except (TypeError, ValueError):
+            raise InputError("track: λ and moment_x of a load must be numbers") from None
+        if not np.isfinite(coeff).all():
+            k = int(np.flatnonzero(~np.isfinite(coeff).all(axis=1))[0])
+            raise InputError(f"track: load {loads[k]!r} is not finite")
+        rails = np.array([rail_index(load[0]) for load in loads], dtype=np.intp)
+        return rails, self._local_array(lam), coeff
+
+    def _local_array(self, lam: np.ndarray) -> np.ndarray:
+        """Local window coordinates of the distances lam (n,) [m]; InputError outside."""
+        x = np.asarray(lam, dtype=float) - self.origin
+        if x.size and not (x.min() >= 0.0 and x.max() <= self.mesh.length):    # False for NaN
+            bad = float(np.asarray(lam, dtype=float)[~((x >= 0.0) & (x <= self.mesh.length))].flat[0])
+            raise InputError(f"track: position λ = {bad:.3f} m is outside the window "
+                             f"[{self.origin:.3f}, {self.origin + self.mesh.length:.3f}] m")
+        return x
+
     def load_vector(self, loads) -> np.ndarray:
         """Consistent nodal load vector (n,) of a list of loads (see the module docstring)."""
-        dofs, values = [], []
-        for load in loads:
-            if len(load) not in (3, 4):
-                raise InputError("track: a load is (rail, λ, force[3]) or (rail, λ, force[3], moment_x)")
-            try:
-                fx, fy, fz = (float(c) for c in load[2])
-                moment = float(load[3]) if len(load) == 4 else 0.0
-            except (TypeError, ValueError):
-                raise InputError(f"track: force must be 3 numbers (Fx, Fy, Fz), got {load[2]!r}") from None
-            if not all(math.isfinite(c) for c in (fx, fy, fz, moment)):
-                raise InputError(f"track: load {load!r} is not finite")
-            d, w = self.mesh.point(rail_index(load[0]), self._local(load[1]))
-            dofs.append(d)
-            w[0] *= fx
-            w[1] *= fy
-            w[2] *= fz
-            w[3] *= moment
-            values.append(w)
-        if not dofs:
+        if not len(loads):
             return np.zeros(self.mesh.size)
-        return np.bincount(np.concatenate(dofs, axis=None), np.concatenate(values, axis=None),
-                           minlength=self.mesh.size)
+        rails, x, coeff = self._parse_loads(loads)
+        dofs, w = self.mesh.points(rails, x)
+        w *= coeff[:, :, None]
+        return np.bincount(dofs.ravel(), w.ravel(), minlength=self.mesh.size)
+
+    def rail_top_states(self, rails, lams, *, head_height: float) -> np.ndarray:
+        """Displacement, velocity and acceleration of the rail top at n points in one go.
+
+        rails (n,) integers (0 right, 1 left), lams (n,) [m]; returns (3, n, 2): rows
+        displacement, velocity, acceleration; columns vertical [m] and lateral [m] (the beam's
+        lateral motion minus its roll times ``head_height`` [m], the rail top above the roll
+        axis), interpolated with the element shape functions as :meth:`rail_state_at`.
+        """
+        r = np.asarray(rails)
+        if r.shape != np.shape(lams) or r.ndim != 1:
+            raise InputError(f"track: rails and lams must be (n,) arrays of one length, got "
+                             f"{r.shape} and {np.shape(lams)}")
+        if r.dtype.kind not in "iu" or (r.size and (r.min() < 0 or r.max() > 1)):
+            raise InputError(f"track: rail index must be 0 (right) or 1 (left), got {r.tolist()}")
+        d, w = self.mesh.points(r, self._local_array(lams), _TOP_ROWS)   # (n, 3, 4)
+        vals = (self._x.reshape(3, -1)[:, d] * w).sum(axis=-1)            # (3, n, 3)
+        out = vals[..., :2].copy()
+        out[..., 1] -= head_height * vals[..., 2]
+        return out
 
     def rail_state_at(self, rail, lam: float) -> tuple[np.ndarray, np.ndarray]:
         """(displacement, velocity) of ``rail`` at λ: (vertical, lateral, roll), each (3,)."""

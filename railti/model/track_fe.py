@@ -134,6 +134,7 @@ class TrackMesh:
         self.bay_dofs = 2 * elements_per_bay * NODE_DOFS + self.sleeper_dofs + self.ballast_dofs
         self.size = bays * self.bay_dofs + 2 * NODE_DOFS
         self._element_dofs = None
+        self._row_cache: dict = {}
         rail = params.rail
         self.phi_vertical = self.phi_lateral = 0.0
         if rail.theory == "timoshenko":
@@ -190,6 +191,37 @@ class TrackMesh:
                         _shape_scalar(xi, L, self.phi_vertical), lin])
         return self._element_dofs[rail][e], wts
 
+    def points(self, rail: np.ndarray, x: np.ndarray, rows: tuple[int, ...] = (0, 1, 2, 3)):
+        """:meth:`point` for many positions at once: rail (n,) of 0/1 and local x (n,) [m]
+        → (dofs (n, r, 4), weights (n, r, 4)) of the r chosen rows (axial 0, lateral 1,
+        vertical 2, roll 3), equal to n calls of :meth:`point` to rounding. The weights are
+        cubics in ξ, evaluated as one product [1, ξ, ξ², ξ³] · coefficients (a handful of NumPy
+        calls for any n: the per-step path of a vehicle run)."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        if x.size and not (x.min() >= 0.0 and x.max() <= self.length):   # False for NaN too
+            bad = x[~((x >= 0.0) & (x <= self.length))][0]
+            raise InputError(f"track model: position {bad:.3f} m is outside the window [0, {self.length:.3f}] m")
+        dofs, coeffs = self._row_tables(tuple(rows))
+        u = x / self.element_length
+        e = np.minimum(u.astype(np.intp), self.nodes - 2)
+        wts = np.vander(u - e, 4, increasing=True) @ coeffs
+        return dofs[rail, e], wts.reshape(x.size, len(rows), 4)
+
+    def _row_tables(self, rows: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """Cached (DOF table (2, elements, r, 4), weight coefficients (4 powers, 4 r)) of
+        :meth:`points` for the rows ``rows``."""
+        tables = self._row_cache.get(rows)
+        if tables is None:
+            if self._element_dofs is None:
+                self._element_dofs = [self._point_dofs(r) for r in (0, 1)]
+            L = self.element_length
+            per_row = (_linear_coefficients(), _bending_coefficients(L, self.phi_lateral),
+                       _bending_coefficients(L, self.phi_vertical), _linear_coefficients())
+            tables = (np.ascontiguousarray(np.stack(self._element_dofs)[:, :, list(rows)]),
+                      np.concatenate([per_row[r] for r in rows], axis=1))
+            self._row_cache[rows] = tables
+        return tables
+
     def _point_dofs(self, rail: int) -> np.ndarray:
         """DOF table of :meth:`point` for every element of ``rail``: (elements, 4, 4)."""
         n0 = np.arange(self.nodes - 1)
@@ -208,6 +240,24 @@ def _shape_scalar(x: float, L: float, phi: float) -> tuple[float, float, float, 
             c * L * (x3 - (2 + phi / 2) * x2 + (1 + phi / 2) * x),
             -c * (2 * x3 - 3 * x2 - phi * x),
             c * L * (x3 - (1 - phi / 2) * x2 - (phi / 2) * x))
+
+
+def _bending_coefficients(L: float, phi: float) -> np.ndarray:
+    """(4, 4): column k holds the coefficients of 1, ξ, ξ², ξ³ of shape function k of
+    :func:`bending_shape` (the same cubics, expanded)."""
+    c = 1.0 / (1.0 + phi)
+    return np.array([[c * (1 + phi), 0.0, 0.0, 0.0],
+                     [-c * phi, c * L * (1 + phi / 2), c * phi, -c * L * phi / 2],
+                     [-3 * c, -c * L * (2 + phi / 2), 3 * c, -c * L * (1 - phi / 2)],
+                     [2 * c, c * L, -2 * c, c * L]])
+
+
+def _linear_coefficients() -> np.ndarray:
+    """(4, 4): the linear shape functions 1 − ξ, ξ of :meth:`TrackMesh.point` (axial, roll
+    rows; the two unused columns zero) as coefficients of 1, ξ, ξ², ξ³."""
+    out = np.zeros((4, 4))
+    out[0, 0], out[1, 0], out[1, 1] = 1.0, -1.0, 1.0
+    return out
 
 
 def end_damping(mesh: TrackMesh, length: float, c_max: float) -> np.ndarray:
