@@ -157,3 +157,19 @@ def test_half_integer_shift_is_finite():
         dx, dy = rng.uniform(1e-4, 1e-3, 2)
         K = influence_kernels(20, 20, dx, dy, 8e10, 0.28, 0.0, (1.5 * dx, 0.0))
         assert np.all(np.isfinite(K))
+
+
+@pytest.mark.parametrize("shape, fshape", [((5, 7), (9, 14)), ((2, 6, 4), (12, 8)), ((4, 4), (4, 4))])
+def test_fast_fft_path_equals_scipy_fft(shape, fshape):
+    # The convolution calls SciPy's C++ transforms directly (without scipy.fft's argument
+    # handling); the public functions are the reference: equal to round-off (1e-13 relative).
+    from scipy import fft as sfft
+
+    from railti.kernels.convolution import forward_fft, inverse_fft
+
+    a = np.random.default_rng(3).standard_normal(shape)
+    A = forward_fft(a, fshape)
+    np.testing.assert_allclose(A, sfft.rfft2(a, s=fshape), rtol=1e-13, atol=1e-13 * np.abs(A).max())
+    B = A * (1.0 + 0.5j)
+    np.testing.assert_allclose(inverse_fft(B, fshape), sfft.irfft2(B, s=fshape), rtol=1e-13,
+                               atol=1e-13 * np.abs(a).max())

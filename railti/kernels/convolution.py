@@ -56,6 +56,31 @@ def convolve_numpy(kernel: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 _THREADED_FFT_SIZE = 512 * 512
 
+try:
+    # the C++ transforms behind scipy.fft, called without scipy.fft's argument handling: that
+    # costs ~15 µs a call, as much as the transform itself on the grids of a contact patch
+    from scipy.fft._pocketfft import pypocketfft as _pocketfft
+except ImportError:  # moved in another SciPy: the public functions do the same
+    _pocketfft = None
+
+
+def forward_fft(a: np.ndarray, shape: tuple[int, int], workers: int = 1) -> np.ndarray:
+    """Real FFT over the last two axes of ``a`` (..., nx, ny), zero-padded to ``shape``
+    (= scipy.fft.rfft2(a, s=shape))."""
+    if _pocketfft is None:
+        return sfft.rfft2(a, s=shape, workers=workers)
+    padded = np.zeros(a.shape[:-2] + tuple(shape))
+    padded[..., :a.shape[-2], :a.shape[-1]] = a
+    return _pocketfft.r2c(padded, (padded.ndim - 2, padded.ndim - 1), True, 0, None, workers)
+
+
+def inverse_fft(A: np.ndarray, shape: tuple[int, int], workers: int = 1) -> np.ndarray:
+    """Inverse of :func:`forward_fft` for the full padded ``shape`` (= scipy.fft.irfft2(A,
+    s=shape)); A has shape (..., shape[0], shape[1] // 2 + 1)."""
+    if _pocketfft is None:
+        return sfft.irfft2(A, s=shape, workers=workers)
+    return _pocketfft.c2r(A, (A.ndim - 2, A.ndim - 1), shape[1], False, 2, None, workers)
+
 
 class FFTConvolution:
     """Cached FFT convolution with several kernels of one grid.
@@ -75,7 +100,7 @@ class FFTConvolution:
         self.workers = workers or (thread_count() if size >= _THREADED_FFT_SIZE else 1)
         self._spectra = {name: self._kernel_spectrum(c) for name, c in kernels.items()}
         self._inverse: dict = {}
-        self._periodic = {name: self._fold(c) for name, c in kernels.items()}
+        self._kernels = kernels  # folded onto the periodic grid when :meth:`solve` needs them
 
     def _kernel_spectrum(self, c: np.ndarray) -> np.ndarray:
         if c.shape != (2 * self.nx - 1, 2 * self.ny - 1):
@@ -84,7 +109,7 @@ class FFTConvolution:
         padded[:c.shape[0], :c.shape[1]] = c
         # offset (di, dj) to index (di mod Mx, dj mod My): circular = linear after zero padding
         padded = np.roll(padded, (-(self.nx - 1), -(self.ny - 1)), axis=(0, 1))
-        return sfft.rfft2(padded, workers=self.workers)
+        return forward_fft(padded, self.fshape, self.workers)
 
     def _fold(self, c: np.ndarray) -> np.ndarray:
         """The kernel wrapped onto the periodic nx × ny grid (offset d at index d mod n)."""
@@ -100,12 +125,11 @@ class FFTConvolution:
     def spectrum(self, p: np.ndarray) -> np.ndarray:
         """Forward FFT of the zero-padded (nx, ny) array p, or of each (nx, ny) slice of a
         stack (..., nx, ny) in one call."""
-        return sfft.rfft2(p, s=self.fshape, workers=self.workers)
+        return forward_fft(p, self.fshape, self.workers)
 
     def apply_spectrum(self, name: str, P: np.ndarray) -> np.ndarray:
         """C_name * p from the spectrum P of p; returns an (nx, ny) array."""
-        u = sfft.irfft2(self._spectra[name] * P, s=self.fshape, workers=self.workers)
-        return u[:self.nx, :self.ny]
+        return self._back(self._spectra[name] * P)
 
     def apply_sum(self, terms: list[tuple[str, np.ndarray]]) -> np.ndarray:
         """Σ C_name * P over (name, spectrum) pairs with one inverse FFT."""
@@ -113,8 +137,7 @@ class FFTConvolution:
         for name, P in terms:
             term = self._spectra[name] * P
             total = term if total is None else total + term
-        u = sfft.irfft2(total, s=self.fshape, workers=self.workers)
-        return u[:self.nx, :self.ny]
+        return self._back(total)
 
     def solve(self, name: str, u: np.ndarray, floor: float = 1e-3) -> np.ndarray:
         """Approximate inverse: p with C_name * p ≈ u, dividing by the spectrum of the kernel
@@ -124,12 +147,13 @@ class FFTConvolution:
         ``floor`` × its largest entry: the result stays symmetric positive definite."""
         spec = self._inverse.get((name, floor))
         if spec is None:
-            real = sfft.rfft2(self._periodic[name], workers=self.workers).real
+            periodic = self._fold(self._kernels[name])
+            real = forward_fft(periodic, (self.nx, self.ny), self.workers).real
             real = np.abs(real)
             spec = 1.0 / np.maximum(real, floor * real.max())
             self._inverse[(name, floor)] = spec
-        return sfft.irfft2(spec * sfft.rfft2(u, workers=self.workers), s=(self.nx, self.ny),
-                           workers=self.workers)
+        shape = (self.nx, self.ny)
+        return inverse_fft(spec * forward_fft(u, shape, self.workers), shape, self.workers)
 
     def solve_pair(self, names: tuple[str, str, str], ux: np.ndarray, uy: np.ndarray,
                    floor: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
@@ -168,7 +192,7 @@ class FFTConvolution:
 
     def _back(self, S: np.ndarray) -> np.ndarray:
         """Inverse FFT of a padded spectrum (or a stack of them), cropped to the grid."""
-        return sfft.irfft2(S, s=self.fshape, workers=self.workers)[..., :self.nx, :self.ny]
+        return inverse_fft(S, self.fshape, self.workers)[..., :self.nx, :self.ny]
 
     def apply(self, name: str, p: np.ndarray) -> np.ndarray:
         """C_name * p for an (nx, ny) array p."""
