@@ -7,7 +7,15 @@ running at 30 m/s, the window following them. Time step 1e-5 s: Newmark's period
 window advance), a 1 s simulated run, and the receptance of the built-in case over 1000
 frequencies (symmetric load solved as one rail on half sleepers, and as the full two-rail
 model). The baseline is scipy's general sparse LU (SuperLU) in the same process.
-Target (issue #4): ≤ 200 µs per step on 2 cores. Usage: python benchmarks/bench_track.py [--quick]
+Target (issue #4): ≤ 200 µs per step on 2 cores.
+
+Run-sized track stage (issue #5, one step of `railti run`'s default scenario): two 12 m windows
+(one per bogie, centres ±9.5 m), each with four wheel loads (two wheelsets 2.56 m apart, both
+rails, with moments), Newmark step + window advance + the rail-top state (displacement,
+velocity, acceleration) at the eight wheels, time step 1e-4 s. Batched sampling
+(TrackModel.rail_top_states, one call per window) beside point-by-point sampling with
+TrackMesh.point (as the run did before) in the same process.
+Usage: python benchmarks/bench_track.py [--quick]
 """
 
 from __future__ import annotations
@@ -68,6 +76,66 @@ def bench_steps(quick: bool) -> list[dict]:
     return rows
 
 
+RUN_DT = 1.0e-4
+RUN_CENTRES = (-9.5, 9.5)
+RUN_AXLES = (-1.28, 1.28)
+HEAD_HEIGHT = 0.091
+
+
+def _run_loads(centre: float):
+    return [(rail, centre + x, np.array([1.0e3, 2.0e3, WHEEL_LOAD]), 50.0) for x in RUN_AXLES for rail in (1, 0)]
+
+
+def _pointwise_top(model: TrackModel, rail: int, lam: float) -> np.ndarray:
+    d, w = model.mesh.point(rail, lam - model.origin)
+    out = np.empty((3, 2))
+    for k, x in enumerate((model.u, model.v, model.a)):
+        out[k] = (w[2] @ x[d[2]], w[1] @ x[d[1]] - HEAD_HEIGHT * (w[3] @ x[d[3]]))
+    return out
+
+
+def bench_run_stage(quick: bool) -> dict:
+    """µs per step of the run's track stage, batched vs point-by-point rail sampling."""
+    models = [TrackModel(window=12.0, centre=c) for c in RUN_CENTRES]
+    for m, c in zip(models, RUN_CENTRES):
+        m.step(RUN_DT, _run_loads(c))                     # factorisation: not timed
+    lam = np.array([c + x for c in RUN_CENTRES for x in RUN_AXLES])
+    rails, lams = np.tile([1, 0], 2), np.repeat(lam[:2], 2)
+
+    def step():
+        for m, c in zip(models, RUN_CENTRES):
+            m.step(RUN_DT, _run_loads(c))
+            m.advance_to(c)
+
+    def batched():
+        step()
+        return [m.rail_top_states(rails, lams + (c - RUN_CENTRES[0]), head_height=HEAD_HEIGHT)
+                for m, c in zip(models, RUN_CENTRES)]
+
+    def pointwise():
+        step()
+        return [[_pointwise_top(m, r, float(x) + c - RUN_CENTRES[0]) for r, x in zip(rails, lams)]
+                for m, c in zip(models, RUN_CENTRES)]
+
+    def per_step(fn, n):
+        fn()
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        return (time.perf_counter() - t0) / n * 1e6
+
+    n = 500 if quick else 3000
+    walls = {"batched": [], "pointwise": [], "step_only": []}
+    for _ in range(3):                                     # interleaved: load changes hit both
+        walls["batched"].append(per_step(batched, n))
+        walls["pointwise"].append(per_step(pointwise, n))
+        walls["step_only"].append(per_step(step, n))
+    return {"windows": len(models), "dofs_per_window": models[0].mesh.size, "wheels": 2 * len(RUN_AXLES) * len(models),
+            "time_step_s": RUN_DT, "steps_per_sample": n,
+            **{f"{k}_us_per_step_min": float(np.min(v)) for k, v in walls.items()},
+            **{f"{k}_us_per_step_median": float(np.median(v)) for k, v in walls.items()}}
+
+
 def bench_one_second(quick: bool) -> dict:
     model = TrackModel(window=30.0, elements_per_bay=4)
     model.step(DT, loads(0.0))
@@ -101,6 +169,13 @@ def main() -> None:
     print_table(["el/bay", "solver", "DOFs", "band", "steps", "µs/step mean", "median", "min"],
                 [[r["elements_per_bay"], r["solver"], r["dofs"], r["band"] or "-", r["steps"],
                   r["us_per_step_mean"], r["us_per_step_median"], r["us_per_step_min"]] for r in steps])
+    stage = bench_run_stage(quick)
+    print(f"\nRun-sized track stage: {stage['windows']} windows x {stage['dofs_per_window']} DOFs, "
+          f"{stage['wheels']} wheels, dt = {RUN_DT:g} s (µs per step, min / median of 3)")
+    print_table(["step + advance", "+ batched sampling", "+ pointwise sampling"],
+                [[f"{stage['step_only_us_per_step_min']:.1f} / {stage['step_only_us_per_step_median']:.1f}",
+                  f"{stage['batched_us_per_step_min']:.1f} / {stage['batched_us_per_step_median']:.1f}",
+                  f"{stage['pointwise_us_per_step_min']:.1f} / {stage['pointwise_us_per_step_median']:.1f}"]])
     one = bench_one_second(quick)
     print(f"\n{one['simulated_s']:g} s simulated ({one['steps']} steps, {one['dofs']} DOFs): "
           f"{one['wall_s']:.2f} s wall")
@@ -111,7 +186,7 @@ def main() -> None:
                   r["ms_per_frequency"], r["wall_1000_s"]] for r in rec])
     path = write_json("bench_track", {"dt_s": DT, "speed_m_s": SPEED, "wheel_load_N": WHEEL_LOAD,
                                       "window_m": 30.0, "quick": quick, "time_step": steps,
-                                      "one_second_run": one, "receptance": rec,
+                                      "one_second_run": one, "receptance": rec, "run_stage": stage,
                                       "target_us_per_step": 200.0,
                                       "load_average_1_5_15min_at_end": os.getloadavg()})
     print(f"\nload average (1, 5, 15 min) at the end: {os.getloadavg()}; written {path}")

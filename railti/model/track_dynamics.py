@@ -76,7 +76,12 @@ class BandedCholesky:
                              "(check that every stiffness and mass is positive)") from None
 
     def solve(self, b: np.ndarray) -> np.ndarray:
-        x, info = dpbtrs(self.factor, b[self.perm], lower=0)
+        return self.solve_ordered(b[self.perm])
+
+    def solve_ordered(self, b_ordered: np.ndarray) -> np.ndarray:
+        """x (natural order) of A x = b for b given in the banded order, b_ordered = b[perm]
+        (a caller that builds b in that order saves a gather)."""
+        x, info = dpbtrs(self.factor, b_ordered, lower=0, overwrite_b=1)
         if info != 0:
             raise InputError(f"track: banded solve failed (LAPACK info {info})")
         return x[self.inverse]
@@ -249,6 +254,9 @@ class TrackModel:
         self._history = sp.hstack([a0 * m.M + a1 * m.C, a2 * m.M + m.C, m.M]).tocsr()
         if self.solver == "banded":
             self._lu = BandedCholesky(k_eff)
+            # rows in the solver's order: the product is the right-hand side as dpbtrs takes it
+            self._history_ordered = self._history[self._lu.perm].tocsr()
+            self._load_rows = self._lu.inverse                  # natural DOF -> row of that rhs
         else:                                  # generic sparse LU: the benchmark's baseline
             self._lu = sla.splu(k_eff.tocsc(), permc_spec="COLAMD")
         self._dt = dt
@@ -258,15 +266,30 @@ class TrackModel:
         if dt != self._dt:
             self._factorise(dt)
         a0, _, a2 = self._c
-        rhs = self._history @ self._x
-        if loads:
-            rhs += self.load_vector(loads)
-        u_new = self._lu.solve(rhs)
+        if self.solver == "banded":
+            rhs = self._history_ordered @ self._x
+            if len(loads):
+                rails, x, coeff = self._parse_loads(loads)
+                dofs, w = self.mesh.points(rails, x)
+                w *= coeff[:, :, None]
+                rhs += np.bincount(self._load_rows[dofs].ravel(), w.ravel(), minlength=rhs.size)
+            u_new = self._lu.solve_ordered(rhs)
+        else:
+            rhs = self._history @ self._x
+            if len(loads):
+                rhs += self.load_vector(loads)
+            u_new = self._lu.solve(rhs)
         u, v, a = self.u, self.v, self.a
-        a_new = a0 * (u_new - u) - a2 * v - a
-        v += 0.5 * dt * (a + a_new)
+        # a_new = a0 (u_new − u) − a2 v − a;  v += dt/2 (a + a_new);  u = u_new;  a = a_new
+        u -= u_new
+        u *= -a0
+        u -= a2 * v
+        u -= a                       # u holds a_new now
+        a += u
+        a *= 0.5 * dt
+        v += a                       # v + dt/2 (a + a_new)
+        a[:] = u
         u[:] = u_new
-        a[:] = a_new
         self.time += dt
 
     def energy(self) -> tuple[float, float]:
