@@ -56,15 +56,17 @@ def _on_table(meta: ti.template(), t: int, y: float) -> bool:
 
 @ti.func
 def _hermite(tab: ti.template(), meta: ti.template(), t: int, y: float, outside: float):
-    """(value, d/dy) of a uniform cubic Hermite table; beyond its ends ``outside`` with zero
-    slope (no surface: +1 km for a rail's depth, −1 km for a wheel's radius increase)."""
+    """(value, d/dy, inside) of a uniform cubic Hermite table; beyond its ends ``outside``
+    with zero slope (no surface: +1 km for a rail's depth, −1 km for a wheel's radius
+    increase) and inside = False."""
     y0 = meta[t, 0]
     dy = meta[t, 1]
     n = ti.cast(meta[t, 2], ti.i32)
     s = (y - y0) / dy
     value = outside
     slope = 0.0
-    if s >= 0.0 and s <= n - 1.0:
+    inside = s >= 0.0 and s <= n - 1.0
+    if inside:
         k = ti.min(ti.cast(ti.floor(s), ti.i32), n - 2)
         u = s - k
         f0, d0 = tab[t, k, 0], tab[t, k, 1] * dy
@@ -75,7 +77,7 @@ def _hermite(tab: ti.template(), meta: ti.template(), t: int, y: float, outside:
             + (-2 * u3 + 3 * u2) * f1 + (u3 - u2) * d1
         slope = ((6 * u2 - 6 * u) * f0 + (3 * u2 - 4 * u + 1) * d0
                  + (-6 * u2 + 6 * u) * f1 + (3 * u2 - 2 * u) * d1) / dy
-    return value, slope
+    return value, slope, inside
 
 
 @ti.func
@@ -126,7 +128,7 @@ def _bilinear(grid: ti.template(), meta: ti.template(), t: int, x: float, y: flo
 def _rail(rail_tab: ti.template(), rail_meta: ti.template(), rail_irr: ti.template(),
           rail_irr_meta: ti.template(), t: int, x: float, y: float):
     """(N, N_x, N_y) of the rail surface."""
-    z, dz = _hermite(rail_tab, rail_meta, t, y, 1.0e3)
+    z, dz, _inside = _hermite(rail_tab, rail_meta, t, y, 1.0e3)
     irr, gx, gy = _bilinear(rail_irr, rail_irr_meta, t, x, y)
     return -z + irr, gx, -dz + gy
 
@@ -134,13 +136,14 @@ def _rail(rail_tab: ti.template(), rail_meta: ti.template(), rail_irr: ti.templa
 @ti.func
 def _wheel_radius(wheel_tab: ti.template(), wheel_meta: ti.template(), wheel_irr: ti.template(),
                   irregular: int, t: int, r0: float, yw: float, alpha: float):
-    """(R, ∂R/∂α, ∂R/∂y_d) of the wheel surface at profile coordinate y_w = y_d − b; the
-    periodic table is read only when the wheel has irregularities (``irregular`` ≠ 0)."""
-    z, dz = _hermite(wheel_tab, wheel_meta, t, yw, -1.0e3)
+    """(R, ∂R/∂α, ∂R/∂y_d, on the profile) of the wheel surface at profile coordinate
+    y_w = y_d − b; the periodic table is read only when the wheel has irregularities
+    (``irregular`` ≠ 0)."""
+    z, dz, inside = _hermite(wheel_tab, wheel_meta, t, yw, -1.0e3)
     irr, dirr = 0.0, 0.0
     if irregular != 0:
         irr, dirr = _periodic(wheel_irr, t, alpha)
-    return r0 + z + irr, dirr, dz
+    return r0 + z + irr, dirr, dz, inside
 
 
 @ti.func
@@ -231,16 +234,25 @@ def _gap(mode: ti.template(), wheel_irregular: ti.i32,
                 # Eq. 8 in the wheelset frame: x_l + h n_l = (R cos α, y_d, R sin α) with
                 # x_l = C_WRᵀ(x_r − x_wcg), n_l = C_WRᵀ n_r; cos/sin α carried by rotations
                 Ct = C.transpose()
-                z, dz = _hermite(rail_tab, rail_meta, tr, v, 1.0e3)
+                z, dz, _inside = _hermite(rail_tab, rail_meta, tr, v, 1.0e3)
+                rough = rail_irr_meta[tr, 2] >= 2.0 and rail_irr_meta[tr, 5] >= 2.0
+                # without irregularity the rail normal is that of the column's profile point
+                # and x_l moves along C_WRᵀ e_x
+                n = ti.Vector([0.0, dz, 1.0], dt=ti.f64).normalized()
+                nl = Ct @ n
+                base = Ct @ (ti.Vector([0.0, v, -z], dt=ti.f64) - g)
+                ex = ti.Vector([Ct[0, 0], Ct[1, 0], Ct[2, 0]], dt=ti.f64)
                 q0 = ti.Vector([0.0, 0.0, 0.0], dt=ti.f64)  # (α, y_d, h) of the last solutions
                 q1, q2, q3 = q0, q0, q0
                 alpha, ca, sa, yd, dist = 0.0, 1.0, 0.0, 0.0, 0.0
                 for i in range(nx):
                     x = u0 + (i + 0.5) * du
-                    irr, gx, gy = _bilinear(rail_irr, rail_irr_meta, tr, x, v)
-                    n = ti.Vector([-gx, dz - gy, 1.0], dt=ti.f64).normalized()
-                    xl = Ct @ (ti.Vector([x, v, irr - z], dt=ti.f64) - g)
-                    nl = Ct @ n
+                    xl = base + x * ex
+                    if rough:
+                        irr, gx, gy = _bilinear(rail_irr, rail_irr_meta, tr, x, v)
+                        n = ti.Vector([-gx, dz - gy, 1.0], dt=ti.f64).normalized()
+                        nl = Ct @ n
+                        xl += irr * ti.Vector([Ct[0, 2], Ct[1, 2], Ct[2, 2]], dt=ti.f64)
                     if known == 0:
                         # the wheel point in the direction of the rail point from the axle
                         alpha = ti.atan2(xl[2], xl[0])
@@ -253,11 +265,10 @@ def _gap(mode: ti.template(), wheel_irregular: ti.i32,
                         alpha, yd, dist = e[0], e[1], e[2]
                     it = -1
                     for k in range(max_iter):
-                        yw = yd - b
-                        if not _on_table(wheel_meta, tw, yw):
+                        R, Ra, Ry, on_wheel = _wheel_radius(wheel_tab, wheel_meta, wheel_irr,
+                                                            wheel_irregular, tw, r0, yd - b, alpha)
+                        if not on_wheel:
                             break  # beyond the wheel profile: no surface along this normal
-                        R, Ra, Ry = _wheel_radius(wheel_tab, wheel_meta, wheel_irr,
-                                                  wheel_irregular, tw, r0, yw, alpha)
                         f = xl + dist * nl - ti.Vector([R * ca, yd, R * sa], dt=ti.f64)
                         t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
                         t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
@@ -289,7 +300,7 @@ def _gap(mode: ti.template(), wheel_irregular: ti.i32,
                 # Eq. 9-10: along the wheel normal at (α, y_d) to the rail; y_d fixed per column,
                 # α stepping by dα (cos/sin by rotation)
                 yd = b + v
-                z, Ry = _hermite(wheel_tab, wheel_meta, tw, v, -1.0e3)
+                z, Ry, _inside = _hermite(wheel_tab, wheel_meta, tw, v, -1.0e3)
                 cd, sd = ti.cos(du), ti.sin(du)
                 ca, sa = ti.cos(u0 + 0.5 * du), ti.sin(u0 + 0.5 * du)
                 q0, q1, q2, q3, dist = 0.0, 0.0, 0.0, 0.0, 0.0
