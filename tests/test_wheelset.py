@@ -154,9 +154,10 @@ def test_exact_solver_vs_contact(track, k):
 @pytest.mark.xfail(strict=True, reason=(
     "centred wheelset, spin only: FS 242.6 N against CONTACT's 253.6 (4.3 %, the issue allows "
     "3 %) while the reference point, contact angle (0.1 mrad), spin (0.4 %), FN, PMAX, NCON, "
-    "NADH (945/943) and MN (0.3 %) agree; a tangential-solver difference in a spin-dominated, "
-    "17 mm wide patch, not a geometry one (FS ∝ spin here: the earlier 2.1 mrad contact-angle "
-    "error had hidden it)"))
+    "NADH (945/943) and MN (0.3 %) agree; FS converges to 244 N on finer grids (0.15 mm: "
+    "244.5, 0.1 mm: 243.8), so a model difference in a spin-dominated, 17 mm wide patch, not "
+    "discretisation or geometry (FS ∝ spin here: the earlier 2.1 mrad contact-angle error had "
+    "hidden it)"))
 def test_exact_spin_only_lateral_force(track):
     # Manchester position 0 with NORM + TANG at 0.2 mm, as test_exact_solver_vs_contact.
     res = _solve(track, 0, ContactSettings(normal="exact", tangential="exact"))
