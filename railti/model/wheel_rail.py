@@ -608,8 +608,15 @@ def patch_creepages(track: Track, pose: Pose, motion: Motion, patches: list[Patc
     if not patches:
         return
     velocity, omega = wheelset_velocities(track, pose, motion)
-    points, _ = _slice_points(track, pose, np.array([p.y_wheel for p in patches]),
-                              np.array([p.theta for p in patches]))
+    C, wheel = pose.rotation(), _envelope(track.wheel)
+    centre = np.array([0.0, pose.lateral, pose.vertical])
+    points = []  # the wheel points of the patches (as _slice_points, a few in Python floats)
+    for p in patches:
+        R = track.nominal_radius + wheel.at(p.y_wheel)[0]
+        local = np.array([R * math.sin(p.theta), track.taping_line + p.y_wheel,
+                          -R * math.cos(p.theta)])
+        points.append(C @ local + centre)
+    points = np.array(points)
     frames = np.array([p.frame for p in patches])  # (n, 3 rows, 3)
     creep, speed = rigid_creepage(points, np.array([0.0, pose.lateral, pose.vertical]),
                                   velocity, omega, frames[:, 0], frames[:, 1], frames[:, 2])
