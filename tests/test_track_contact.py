@@ -94,9 +94,12 @@ def test_two_point_contact_patch_forces_match_the_contact_search(setup, y, sink,
             K = hertz_stiffness(p, material)
             assert (N / K) ** (2 / 3) == pytest.approx((p.normal_force / K) ** (2 / 3), abs=3e-7)
     # the wheel's totals: normal force the sum, p0 the larger, the contact angle the
-    # dominant (tread) patch's
+    # dominant (tread) patch's at its deepest point (search_contacts; the table's point
+    # definition), within 2 mrad (interpolated between nodes: γ changes by 1–2 mrad per node)
     assert d.normal[0, 0] == pytest.approx(sum(got), rel=1e-12)
-    assert d.contact_angle[0, 0] == pytest.approx(max(patches, key=lambda p: p.normal_force).contact_angle, abs=2e-3)
+    main = max(patches, key=lambda p: p.normal_force)
+    deepest = min(search_contacts(track, pose), key=lambda p: abs(p.y_wheel - main.y_wheel))
+    assert d.contact_angle[0, 0] == pytest.approx(deepest.contact_angle, abs=2e-3)
     assert d.p0[0, 0] == pytest.approx(d.patch_p0[0, 0].max(), rel=1e-12)
     # total force of the wheel in the track frame, N cosγ + F_s sinγ vertically: within 1 %
     # (the lateral creep forces differ by up to 3 % of N — FASTSIM on the table's 20 × 20
