@@ -408,3 +408,19 @@ def test_load_vector_equals_pointwise_consistent_loads():
         model.load_vector([(0, 0.0, [0.0, np.nan, 1.0])])
     with pytest.raises(InputError, match="outside the window"):
         model.load_vector([(0, 100.0, [0.0, 0.0, 1.0])])
+
+
+def test_windows_of_one_track_share_matrices_not_state():
+    # Two windows of the same track and size (one per bogie in a run) share the assembled
+    # matrices and the factorisation, but each has its own state: loads on one leave the
+    # other at rest, and the same loads relative to each window give the same state exactly.
+    a, b = TrackModel(window=6.0, absorbing_length=1.0), TrackModel(window=6.0, absorbing_length=1.0, centre=8.0)
+    loads = [(0, 0.5, [0.0, 1e4, -8e4], 100.0)]        # local x = 3.5 m in both (exact)
+    for _ in range(5):
+        a.step(1e-4, loads)
+    assert a.matrices is b.matrices and np.any(a.u != 0.0) and np.all(b._x == 0.0)
+    for _ in range(5):
+        b.step(1e-4, [(0, 8.5, [0.0, 1e4, -8e4], 100.0)])
+    assert b._lu is a._lu and np.array_equal(a._x, b._x)
+    other = TrackModel(window=6.0, absorbing_length=1.5)
+    assert other.matrices is not a.matrices

@@ -24,7 +24,8 @@ the static equilibrium under the track's own weight.
 
 Time integration: Newmark's average-acceleration rule (β = ¼, γ = ½), unconditionally stable
 and non-dissipative, with the effective matrix K + 2C/dt + 4M/dt² factorised once per dt
-(banded Cholesky after a reverse Cuthill–McKee ordering, LAPACK pbtrf/pbtrs). An undamped,
+(banded Cholesky after a reverse Cuthill–McKee ordering, LAPACK pbtrf/pbtrs) and shared by
+all windows of the same track and size (a run has one per bogie). An undamped,
 unloaded system conserves ½vᵀMv + ½uᵀKu exactly. The period error is ≈ (ω dt)²/12:
 dt = 1e-5 s resolves 5 kHz to 0.8 %. (The paper integrates with Runge–Kutta. An explicit
 scheme is bounded by dt < 2/ω_max, 1.7e-5 s for the default track at 4 elements per bay and
@@ -49,6 +50,7 @@ from railti.model.track_params import TrackParams
 
 _VERTICAL, _LATERAL, _ROLL = 2, 1, 3       # rows of TrackMesh.point
 _TOP_ROWS = (_VERTICAL, _LATERAL, _ROLL)
+_ALL_ROWS = (0, 1, 2, 3)
 
 
 class BandedCholesky:
@@ -85,6 +87,22 @@ class BandedCholesky:
         if info != 0:
             raise InputError(f"track: banded solve failed (LAPACK info {info})")
         return x[self.inverse]
+
+
+# Windows of one track and size share their mesh, matrices and factorisations (a run has one
+# window per bogie, all alike): built once, half the memory the time steps stream through.
+# Keyed on (params, bays, elements per bay, absorbing length, absorbing damping); read-only.
+_SHARED: dict[tuple, dict] = {}
+_SHARED_MAX = 8
+
+
+def _shared(key: tuple) -> dict:
+    entry = _SHARED.get(key)
+    if entry is None:
+        if len(_SHARED) >= _SHARED_MAX:
+            _SHARED.pop(next(iter(_SHARED)))
+        entry = _SHARED[key] = {}
+    return entry
 
 
 def rail_index(rail) -> int:
@@ -124,8 +142,13 @@ class TrackModel:
             raise InputError(f"track: absorbing_length must lie in [0, window/2), got {absorbing_length:g} m")
         if absorbing_damping < 0:
             raise InputError(f"track: absorbing_damping must be >= 0, got {absorbing_damping:g}")
-        self.end_damping = end_damping(self.mesh, absorbing_length, absorbing_damping)
-        self.matrices = assemble(self.mesh, end_damping=self.end_damping)
+        self._key = (self.params, bays, elements_per_bay, float(absorbing_length), float(absorbing_damping))
+        shared = _shared(self._key)
+        if "matrices" not in shared:
+            shared["mesh"] = self.mesh
+            shared["end_damping"] = end_damping(self.mesh, absorbing_length, absorbing_damping)
+            shared["matrices"] = assemble(self.mesh, end_damping=shared["end_damping"])
+        self.mesh, self.end_damping, self.matrices = shared["mesh"], shared["end_damping"], shared["matrices"]
         self.origin = centre - 0.5 * self.mesh.length
         self.time = 0.0
         n = self.mesh.size
@@ -199,14 +222,16 @@ class TrackModel:
                              f"[{self.origin:.3f}, {self.origin + self.mesh.length:.3f}] m")
         return x
 
-    def load_vector(self, loads) -> np.ndarray:
-        """Consistent nodal load vector (n,) of a list of loads (see the module docstring)."""
+    def load_vector(self, loads, order: np.ndarray | None = None) -> np.ndarray:
+        """Consistent nodal load vector (n,) of a list of loads (see the module docstring);
+        with ``order`` (natural DOF → position, (n,)) its entries in that order instead."""
         if not len(loads):
             return np.zeros(self.mesh.size)
         rails, x, coeff = self._parse_loads(loads)
-        dofs, w = self.mesh.points(rails, x)
+        dofs, w = self.mesh.points_unchecked(rails, x, _ALL_ROWS)
         w *= coeff[:, :, None]
-        return np.bincount(dofs.ravel(), w.ravel(), minlength=self.mesh.size)
+        at = dofs if order is None else order[dofs]
+        return np.bincount(at.ravel(), w.ravel(), minlength=self.mesh.size)
 
     def rail_top_states(self, rails, lams, *, head_height: float) -> np.ndarray:
         """Displacement, velocity and acceleration of the rail top at n points in one go.
@@ -222,7 +247,7 @@ class TrackModel:
                              f"{r.shape} and {np.shape(lams)}")
         if r.dtype.kind not in "iu" or (r.size and (r.min() < 0 or r.max() > 1)):
             raise InputError(f"track: rail index must be 0 (right) or 1 (left), got {r.tolist()}")
-        d, w = self.mesh.points(r, self._local_array(lams), _TOP_ROWS)   # (n, 3, 4)
+        d, w = self.mesh.points_unchecked(r, self._local_array(lams), _TOP_ROWS)  # (n, 3, 4)
         vals = (self._x.reshape(3, -1)[:, d] * w).sum(axis=-1)            # (3, n, 3)
         out = vals[..., :2].copy()
         out[..., 1] -= head_height * vals[..., 2]
@@ -246,20 +271,27 @@ class TrackModel:
     def _factorise(self, dt: float) -> None:
         if not (np.isfinite(dt) and dt > 0.0):
             raise InputError(f"track: time step must be > 0, got {dt!r}")
-        m = self.matrices
-        self._c = (4.0 / dt**2, 2.0 / dt, 4.0 / dt)          # a0, a1, a2 (β = ¼, γ = ½)
-        k_eff = m.K + self._c[1] * m.C + self._c[0] * m.M
-        a0, a1, a2 = self._c
-        # M (a0 u + a2 v + a) + C (a1 u + v) as one product with the stacked state [u, v, a]
-        self._history = sp.hstack([a0 * m.M + a1 * m.C, a2 * m.M + m.C, m.M]).tocsr()
-        if self.solver == "banded":
-            self._lu = BandedCholesky(k_eff)
-            # rows in the solver's order: the product is the right-hand side as dpbtrs takes it
-            self._history_ordered = self._history[self._lu.perm].tocsr()
-            self._load_rows = self._lu.inverse                  # natural DOF -> row of that rhs
-        else:                                  # generic sparse LU: the benchmark's baseline
-            self._lu = sla.splu(k_eff.tocsc(), permc_spec="COLAMD")
+        shared = _shared(self._key)
+        cached = shared.get((self.solver, dt))
+        if cached is None:
+            cached = shared[(self.solver, dt)] = self._integrator(dt)
+        self._c, self._history, self._lu, self._history_ordered, self._load_rows = cached
         self._dt = dt
+
+    def _integrator(self, dt: float) -> tuple:
+        """(Newmark constants, history matrix, solver, history in the solver's row order,
+        natural DOF → row of that order) for the time step dt."""
+        m = self.matrices
+        c = (4.0 / dt**2, 2.0 / dt, 4.0 / dt)          # a0, a1, a2 (β = ¼, γ = ½)
+        a0, a1, a2 = c
+        k_eff = m.K + a1 * m.C + a0 * m.M
+        # M (a0 u + a2 v + a) + C (a1 u + v) as one product with the stacked state [u, v, a]
+        history = sp.hstack([a0 * m.M + a1 * m.C, a2 * m.M + m.C, m.M]).tocsr()
+        if self.solver == "superlu":            # generic sparse LU: the benchmark's baseline
+            return c, history, sla.splu(k_eff.tocsc(), permc_spec="COLAMD"), None, None
+        lu = BandedCholesky(k_eff)
+        # rows in the solver's order: the product is the right-hand side as dpbtrs takes it
+        return c, history, lu, history[lu.perm].tocsr(), lu.inverse
 
     def step(self, dt: float, loads=()) -> None:
         """Advance by ``dt`` [s] with the loads acting at the end of the step."""
@@ -269,10 +301,7 @@ class TrackModel:
         if self.solver == "banded":
             rhs = self._history_ordered @ self._x
             if len(loads):
-                rails, x, coeff = self._parse_loads(loads)
-                dofs, w = self.mesh.points(rails, x)
-                w *= coeff[:, :, None]
-                rhs += np.bincount(self._load_rows[dofs].ravel(), w.ravel(), minlength=rhs.size)
+                rhs += self.load_vector(loads, self._load_rows)
             u_new = self._lu.solve_ordered(rhs)
         else:
             rhs = self._history @ self._x

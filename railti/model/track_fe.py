@@ -38,6 +38,7 @@ from railti.model.track_params import TrackParams
 
 U, V, W, ROLL, PSI_V, PSI_L = range(6)
 NODE_DOFS = 6
+_POWERS = np.arange(4.0)                 # 1, ξ, ξ², ξ³ of the shape-function cubics
 RAILS = ("right", "left")
 
 
@@ -201,10 +202,14 @@ class TrackMesh:
         if x.size and not (x.min() >= 0.0 and x.max() <= self.length):   # False for NaN too
             bad = x[~((x >= 0.0) & (x <= self.length))][0]
             raise InputError(f"track model: position {bad:.3f} m is outside the window [0, {self.length:.3f}] m")
-        dofs, coeffs = self._row_tables(tuple(rows))
+        return self.points_unchecked(rail, x, tuple(rows))
+
+    def points_unchecked(self, rail: np.ndarray, x: np.ndarray, rows: tuple[int, ...]):
+        """:meth:`points` for x (n,) already checked to lie in the window."""
+        dofs, coeffs = self._row_tables(rows)
         u = x / self.element_length
         e = np.minimum(u.astype(np.intp), self.nodes - 2)
-        wts = np.vander(u - e, 4, increasing=True) @ coeffs
+        wts = ((u - e)[:, None] ** _POWERS) @ coeffs
         return dofs[rail, e], wts.reshape(x.size, len(rows), 4)
 
     def _row_tables(self, rows: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
