@@ -21,6 +21,11 @@ which differs by 1e-4 on its 48 × 44 tractcurv grid.)
 Patches are the parallel loop; within a patch the strips and the march along x are serial,
 so the results do not depend on the thread count. (A parallel loop over strips was measured:
 its extra launch and dispatch cost more than it gains for the 1–16 patches of a time step.)
+Within a patch the strips are marched in pairs (k, ny−1−k) in one loop, two independent
+dependency chains side by side: 16 patches of 20 × 20 went from 61 to 54 µs per launch at
+moderate creepage and from 98 to 69 µs in full slip (same process, under load). The totals
+are summed strip pair by strip pair, so they differ from a strip-by-strip sum by rounding
+(≈ 1e-16 relative).
 
 Parameter layout, ``params[p, :]`` (float64): a, b [m], N [N], ξ, η, φ [1/m], μ, L1, L2, L3
 [m³/N], V [m/s], sx, sy, bound (0 = parabolic, 1 = elliptic).
@@ -90,6 +95,34 @@ def _unit_load(a, b, sx, sy, dx, dy, nx, ny, elliptic):
 
 
 @ti.func
+def _element(qx, qy, ux, uy, r, inside, mu_peak, elliptic, slip_x, slip_y):
+    """One element of a strip's march: traction (tx, ty) from the previous element's (qx, qy),
+    the rigid-slip steps ux, uy and r = 1 − x²/a² − y²/b²; state code (0 outside, 1
+    adhesion, 2 slip) and the dissipated power density (≥ 0) of the element."""
+    tx = 0.0
+    ty = 0.0
+    code = 0
+    work = 0.0
+    if inside and r > 0.0:  # r > 0 guards rounding at the strip ends
+        hx = qx - ux
+        hy = qy - uy
+        bound = mu_peak * r
+        if elliptic > 0.5:
+            bound = mu_peak * ti.sqrt(r)
+        mag2 = hx * hx + hy * hy
+        tx = hx
+        ty = hy
+        code = 1
+        if mag2 > bound * bound:
+            scale = bound / ti.sqrt(mag2)
+            tx = hx * scale
+            ty = hy * scale
+            code = 2
+            work = -(tx * slip_x * (tx - hx) + ty * slip_y * (ty - hy))
+    return tx, ty, code, work
+
+
+@ti.func
 def _patch(p, params: ti.template(), store: ti.template(), grid: ti.template()):
     """FASTSIM of patch p of the packed buffer ``params``: strips and the march along x,
     serial; the totals go to the row's columns C_TOTALS…, the tractions to ``grid`` when
@@ -128,54 +161,67 @@ def _patch(p, params: ti.template(), store: ti.template(), grid: ti.template()):
     power = 0.0
     n_con = 0.0
     n_adh = 0.0
-    for j in range(ny):
-        y = -sy * b + (j + 0.5) * dy
-        ux = dx * (xi / L1 - phi * y / L3)
-        ry = 1.0 - y * y / (b * b)
-        qx = 0.0
-        qy = 0.0
-        sfx = 0.0   # strip sums of tx, ty, x ty: Mz = Σ x ty − y Σ tx per strip
-        sfy = 0.0
-        sxy = 0.0
-        i_lo, i_hi = _strip_range(a, ry, sx, dx, nx)  # only elements inside the ellipse
-        for step in range(i_hi - i_lo + 1):
-            i = i_hi - step
+    # strips in pairs (k, ny−1−k): two independent marches interleaved in one loop over the
+    # union of their element ranges, so that the CPU overlaps their dependency chains
+    for k in range((ny + 1) // 2):
+        jA = k
+        jB = ny - 1 - k
+        yA = -sy * b + (jA + 0.5) * dy
+        yB = -sy * b + (jB + 0.5) * dy
+        uxA = dx * (xi / L1 - phi * yA / L3)
+        uxB = dx * (xi / L1 - phi * yB / L3)
+        ryA = 1.0 - yA * yA / (b * b)
+        ryB = 1.0 - yB * yB / (b * b)
+        loA, hiA = _strip_range(a, ryA, sx, dx, nx)  # only elements inside the ellipse
+        loB, hiB = _strip_range(a, ryB, sx, dx, nx)
+        if jB == jA:                                 # the middle strip of an odd ny: once
+            loB = 0
+            hiB = -1
+        lo = loA
+        hi = hiA
+        if hiB >= loB:
+            if hiA >= loA:
+                lo = ti.min(loA, loB)
+                hi = ti.max(hiA, hiB)
+            else:
+                lo = loB
+                hi = hiB
+        qxA = 0.0
+        qyA = 0.0
+        qxB = 0.0
+        qyB = 0.0
+        sA = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])   # Σ tx, Σ ty, Σ x ty, power, n_con, n_adh
+        sB = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        for step in range(hi - lo + 1):
+            i = hi - step
             x = -sx * a + (i + 0.5) * dx
-            r = ry - x * x * inv_a2
-            tx = 0.0
-            ty = 0.0
-            code = 0
-            if r > 0.0:  # guards rounding at the strip ends
-                hx = qx - ux
-                hy = qy - (uy0 + uy1 * (x + 0.5 * dx))
-                bound = mu_peak * r
-                if elliptic > 0.5:
-                    bound = mu_peak * ti.sqrt(r)
-                mag2 = hx * hx + hy * hy
-                tx = hx
-                ty = hy
-                code = 1
-                if mag2 > bound * bound:
-                    scale = bound / ti.sqrt(mag2)
-                    tx = hx * scale
-                    ty = hy * scale
-                    code = 2
-                    power -= tx * slip_x * (tx - hx) + ty * slip_y * (ty - hy)
-                else:
-                    n_adh += 1.0
-                n_con += 1.0
-                sfx += tx
-                sfy += ty
-                sxy += x * ty
-            qx = tx
-            qy = ty
+            x2 = x * x * inv_a2
+            uy = uy0 + uy1 * (x + 0.5 * dx)
+            txA, tyA, codeA, wA = _element(qxA, qyA, uxA, uy, ryA - x2, i >= loA and i <= hiA,
+                                           mu_peak, elliptic, slip_x, slip_y)
+            txB, tyB, codeB, wB = _element(qxB, qyB, uxB, uy, ryB - x2, i >= loB and i <= hiB,
+                                           mu_peak, elliptic, slip_x, slip_y)
+            sA += ti.Vector([txA, tyA, x * tyA, wA, ti.cast(codeA > 0, ti.f64), ti.cast(codeA == 1, ti.f64)])
+            sB += ti.Vector([txB, tyB, x * tyB, wB, ti.cast(codeB > 0, ti.f64), ti.cast(codeB == 1, ti.f64)])
+            qxA = txA
+            qyA = tyA
+            qxB = txB
+            qyB = tyB
             if ti.static(store):
-                grid[p, i, j, 0] = tx
-                grid[p, i, j, 1] = ty
-                grid[p, i, j, 2] = code
-        fx += sfx
-        fy += sfy
-        mz += sxy - y * sfx
+                if i >= loA and i <= hiA:
+                    grid[p, i, jA, 0] = txA
+                    grid[p, i, jA, 1] = tyA
+                    grid[p, i, jA, 2] = codeA
+                if i >= loB and i <= hiB:
+                    grid[p, i, jB, 0] = txB
+                    grid[p, i, jB, 1] = tyB
+                    grid[p, i, jB, 2] = codeB
+        fx += sA[0] + sB[0]
+        fy += sA[1] + sB[1]
+        mz += (sA[2] - yA * sA[0]) + (sB[2] - yB * sB[0])
+        power += sA[3] + sB[3]
+        n_con += sA[4] + sB[4]
+        n_adh += sA[5] + sB[5]
     dA = dx * dy
     params[p, C_TOTALS + 0] = fx * dA
     params[p, C_TOTALS + 1] = fy * dA
