@@ -443,3 +443,15 @@ def test_scalar_locus_point_equals_the_array_locus(track):
         assert theta == pytest.approx(loc.theta[k], abs=1e-12)
         assert (x, yy, y_r) == pytest.approx((loc.x[k], loc.y[k], loc.y_r[k]), abs=1e-12)
     assert np.count_nonzero(np.isfinite(loc.gap)) > 40
+
+
+def test_unmet_vertical_load_is_a_solver_error(track, monkeypatch):
+    # The two-point wheel of test_two_point_contact needs 3 Hertz + FASTSIM solves to meet its
+    # load to 1e-4; allowed one, the iteration must fail loudly and name the wheel.
+    from railti.errors import SolverError
+    from railti.model import wheelset_forces
+
+    monkeypatch.setitem(wheelset_forces._VERTICAL_ITERATIONS, "hertz", 1)
+    with pytest.raises(SolverError, match="right wheel's vertical force misses 10000 N"):
+        solve_wheel(track, MATERIAL, Pose(-0.005, 0.0, -0.0003554, -0.012), Motion(2.0, 4.3353637),
+                    "right", ContactSettings(), vertical_force=1e4)

@@ -190,6 +190,13 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
                               - vertical_force) > _LOAD_TOL * vertical_force]
         if not pending:
             break
+    if vertical_force is not None and pending:
+        worst = max(abs(_vertical_force(state[side]["patches"], state[side]["tilt"])
+                        - vertical_force) for side in pending)
+        raise SolverError(f"vertical load iteration ({settings.normal} normal solver): the "
+                          f"{'/'.join(pending)} wheel's vertical force misses {vertical_force:g} N "
+                          f"by {worst:.3g} N after {iterations} solves (tolerance "
+                          f"{_LOAD_TOL * vertical_force:.3g} N)")
     out = {}
     for side, st in state.items():
         force = sum((p.force_track() for p in st["patches"]), np.zeros(3))
