@@ -87,7 +87,9 @@ class FFTConvolution:
 
     kernels: mapping name → (2nx−1, 2ny−1) array. ``apply(name, p)`` returns C_name * p for an
     (nx, ny) array p, ``spectrum(p)`` / ``apply_spectrum(name, P)`` let one forward FFT of p
-    serve several kernels.
+    serve several kernels; ``apply_block`` / ``solve_block`` apply a symmetric 2 × 2 block of
+    kernels (the tangential influence) or its approximate inverse to stacked (2, nx, ny)
+    arrays, one batched transform each way.
     """
 
     def __init__(self, kernels: dict[str, np.ndarray], shape: tuple[int, int], workers: int | None = None):
@@ -155,17 +157,14 @@ class FFTConvolution:
         shape = (self.nx, self.ny)
         return inverse_fft(spec * forward_fft(u, shape, self.workers), shape, self.workers)
 
-    def _block_inverse(self, names: tuple[str, str, str], floor: float, periodic: bool):
-        key = (names, floor, periodic)
+    def _block_inverse(self, names: tuple[str, str, str], floor: float):
+        key = (names, floor)
         inv = self._inverse.get(key)
         if inv is None:
-            if periodic:
-                shape = (self.nx, self.ny)
-                a, b, c = (forward_fft(self._fold(self._kernels[n]), shape, self.workers).real
-                           for n in names)
-                a, c = np.abs(a), np.abs(c)
-            else:
-                a, b, c = (self._spectra[n].real for n in names)
+            shape = (self.nx, self.ny)
+            a, b, c = (forward_fft(self._fold(self._kernels[n]), shape, self.workers).real
+                       for n in names)
+            a, c = np.abs(a), np.abs(c)
             eps = floor * max(a.max(), c.max())
             a, c = a + eps, c + eps
             det = np.maximum(a * c - b * b, eps * eps)
@@ -173,26 +172,21 @@ class FFTConvolution:
             self._inverse[key] = inv
         return inv
 
-    def solve_block(self, names: tuple[str, str, str], u: np.ndarray, floor: float = 3e-3,
-                    periodic: bool = True) -> np.ndarray:
+    def solve_block(self, names: tuple[str, str, str], u: np.ndarray,
+                    floor: float = 3e-3) -> np.ndarray:
         """Approximate inverse of the symmetric 2 × 2 block [[C_a, C_b], [C_b, C_c]] (names
-        (a, b, c)) on a stacked (2, nx, ny) array u, frequency by frequency.
-
-        periodic: with the kernels folded onto the periodic nx × ny grid (as :meth:`solve`;
-        transforms of a quarter of the padded size), else with the spectra of the zero-padded
-        grid. ``floor`` × the largest diagonal entry is added to the diagonal (and the
+        (a, b, c)) on a stacked (2, nx, ny) array u, frequency by frequency with the kernels
+        folded onto the periodic nx × ny grid (as :meth:`solve`: transforms of a quarter of the
+        padded size). ``floor`` × the largest diagonal entry is added to the diagonal (and the
         determinant kept positive): the result is symmetric positive definite. On TANG's
-        Newton steps the periodic form with floor 3e-3 took 40 % fewer GMRES iterations than
-        the padded one with 1e-4 (12 Hertzian steady cases, 704 against 1163), and 1e-3 or
-        1e-2 about 10 % more than 3e-3."""
-        ia, ib, ic = self._block_inverse(names, floor, periodic)
-        if periodic:
-            shape = (self.nx, self.ny)
-            U = forward_fft(u, shape, self.workers)
-            return inverse_fft(np.stack([ia * U[0] + ib * U[1], ib * U[0] + ic * U[1]]), shape,
-                               self.workers)
-        U = self.spectrum(u)
-        return self._back(np.stack([ia * U[0] + ib * U[1], ib * U[0] + ic * U[1]]))
+        Newton steps this took 40 % fewer GMRES iterations than the same inverse on the
+        zero-padded grid with floor 1e-4 (12 Hertzian steady cases, 704 against 1163); floors
+        of 1e-3 or 1e-2 took about 10 % more than 3e-3."""
+        ia, ib, ic = self._block_inverse(names, floor)
+        shape = (self.nx, self.ny)
+        U = forward_fft(u, shape, self.workers)
+        return inverse_fft(np.stack([ia * U[0] + ib * U[1], ib * U[0] + ic * U[1]]), shape,
+                           self.workers)
 
     def apply_block(self, names: tuple[str, str, str], p: np.ndarray) -> np.ndarray:
         """[[C_a, C_b], [C_b, C_c]] applied to a stacked (2, nx, ny) array p, one batched FFT
