@@ -281,7 +281,7 @@ def solve_exact_wheels(track: Track, material: ContactMaterial, jobs: list[Wheel
         candidates = search_contacts(track, job.pose)
         for p in combine(track, job.pose, candidates, job.pose.vertical, settings.combine_distance):
             plans.append((w, p, _plan(p, job.previous, d)))
-    _gaps(track, jobs, plans, d)
+    _gaps(track, jobs, plans, d, label)
     t1 = time.perf_counter()
     for w, p, st in plans:
         _normal(track, jobs[w], p, st, material, d, label)
@@ -340,7 +340,7 @@ def _plan(p: Patch, previous: list[PatchState], d: float) -> PatchState:
     return st
 
 
-def _gaps(track: Track, jobs: list[WheelJob], plans, d: float) -> None:
+def _gaps(track: Track, jobs: list[WheelJob], plans, d: float, label: str = "") -> None:
     """Undeformed distance h (nx, ny) [m] of every planned patch in one gap-kernel launch;
     wheel and rail table w are those of job w."""
     from railti.kernels.gap import gap_from_rail
@@ -366,7 +366,7 @@ def _gaps(track: Track, jobs: list[WheelJob], plans, d: float) -> None:
             overlap = np.pad(np.where(failed, 1.0, hk) < 0.0, 1)
             near = overlap[:-2, 1:-1] | overlap[2:, 1:-1] | overlap[1:-1, :-2] | overlap[1:-1, 2:]
             if np.any(failed & near):
-                raise SolverError(f"exact contact, wheel {jobs[w].name}: the gap kernel found no wheel point "
+                raise SolverError(f"{label}exact contact, wheel {jobs[w].name}: the gap kernel found no wheel point "
                                   f"along the rail normal at {int(np.sum(failed & near))} grid points next to the overlap")
             hk[failed] = 1.0
         st.gap = hk
@@ -414,7 +414,7 @@ def _normal(track, job: WheelJob, p: Patch, st: PatchState, material, d: float, 
         s_c = st.grid.y0 + 0.5 * st.grid.ny * d
         st.grid = centred_grid(nx, ny, d, s_c)
         st.y_r0 = st.y_rail + st.grid.y0 * st.cos_gamma
-        _gaps(track, [job], [(0, p, st)], d)
+        _gaps(track, [job], [(0, p, st)], d, label)
     raise SolverError(f"{label}exact contact, wheel {job.name}: the contact area still reaches the edge of a "
                       f"{st.grid.nx} x {st.grid.ny} grid after growing it three times", residual=float("nan"))
 
