@@ -192,8 +192,8 @@ def test_short_run_with_exact_wheelset_against_the_table(exact_run):
         assert np.all(r.in_contact[:2])
         assert r.normal[:2] == pytest.approx(n_table, rel=0.04)
         assert np.abs(r.force[:2, 1] - f.force[0, :, 1]) == pytest.approx(0.0, abs=0.25 * 0.3 * n_table.min())
-        # creepages: rigid kinematics at the exact reference point (the load centre, ~0.4 mm
-        # from the table's first-touch point on the S1002 tread) in the table's sign convention:
+        # creepages: rigid kinematics at the exact patch's reference point (0.3–0.5 mm from the
+        # table's contact point on the S1002 tread, measured) in the table's sign convention:
         # η within 2e-6 (measured 5e-7), ξ within 3e-5 (rolling radius over 0.4 mm: 1.2e-5
         # measured), φ of the same sign (the contact angle differs between the two points)
         assert np.abs(r.creepage[:2, 1] - f.creepage[0, :, 1]).max() < 2e-6
