@@ -344,6 +344,9 @@ class Simulation:
         if c.exact_wheelsets:
             from railti.model.exact_contact import ExactContact, ExactSettings
 
+            if max(c.exact_wheelsets) >= self.nw:
+                raise InputError(f"[contact] exact_wheelsets: wheelset {max(c.exact_wheelsets) + 1} does not exist "
+                                 f"(the vehicle has {self.nw})")
             settings = ExactSettings(wheelsets=c.exact_wheelsets, element_size=c.exact_element_size,
                                      substeps=c.exact_substeps, mu=c.mu)
             self.contact = ExactContact(self.contact, self.wheel_track, settings, self.dt, self.wheel_names)
