@@ -73,6 +73,7 @@ from railti.model.track_contact import RailInputs, StageTimes, TabulatedContact
 from railti.model.vehicle import ContactForces, WheelsetKinematics
 from railti.model.wheel_rail import (Patch, Pose, Track, _slice_points, combine, kernel_row,
                                      search_contacts)
+from railti.model.wheelset_forces import checked_gap
 
 SIDES = ("left", "right")
 MIRROR = np.array([1.0, -1.0, 1.0])          # a vector under y -> -y
@@ -359,17 +360,7 @@ def _gaps(track: Track, jobs: list[WheelJob], plans, d: float, label: str = "") 
     tables = _tables(jobs, boxes)
     h, _normal, _partner, iters = gap_from_rail(np.stack(rows), tables)
     for k, (w, p, st) in enumerate(plans):
-        g = st.grid
-        hk = h[k, :g.nx, :g.ny].copy()
-        failed = iters[k, :g.nx, :g.ny] < 0
-        if failed.any():
-            overlap = np.pad(np.where(failed, 1.0, hk) < 0.0, 1)
-            near = overlap[:-2, 1:-1] | overlap[2:, 1:-1] | overlap[1:-1, :-2] | overlap[1:-1, 2:]
-            if np.any(failed & near):
-                raise SolverError(f"{label}exact contact, wheel {jobs[w].name}: the gap kernel found no wheel point "
-                                  f"along the rail normal at {int(np.sum(failed & near))} grid points next to the overlap")
-            hk[failed] = 1.0
-        st.gap = hk
+        st.gap = checked_gap(h[k], iters[k], st.grid, f"{label}exact contact, wheel {jobs[w].name}, gap kernel")
 
 
 _PROFILE_TABLES: dict = {}

@@ -372,21 +372,25 @@ def gap_grids(track: Track, jobs, element_size: float,
     tables = kernel_tables([wheel], [rail], [(box[0], box[1], box[2], box[3],
                                               0.5 * element_size)])
     h, normal, _partner, iters = gap_from_rail(np.stack(rows), tables)
-    out = []
-    for k, g in enumerate(grids):
-        hk = h[k, :g.nx, :g.ny].copy()
-        failed = iters[k, :g.nx, :g.ny] < 0
-        if failed.any():
-            # a failed Newton solve is "far apart" only where no neighbour overlaps; inside
-            # the overlap it would silently drop contact
-            overlap = np.pad(np.where(failed, 1.0, hk) < 0.0, 1)
-            near = overlap[:-2, 1:-1] | overlap[2:, 1:-1] | overlap[1:-1, :-2] | overlap[1:-1, 2:]
-            if np.any(failed & near):
-                raise SolverError(f"gap kernel: {int(np.sum(failed & near))} grid points next to the "
-                                  f"overlap of patch {k} found no wheel point along the rail normal")
-            hk[failed] = 1.0
-        out.append((g, hk, normal[k, :g.nx, :g.ny].copy()))
-    return out
+    return [(g, checked_gap(h[k], iters[k], g, f"gap kernel, patch {k}"), normal[k, :g.nx, :g.ny].copy())
+            for k, g in enumerate(grids)]
+
+
+def checked_gap(h: np.ndarray, iterations: np.ndarray, grid: Grid, where: str) -> np.ndarray:
+    """The gap (nx, ny) [m] of one patch from the gap kernel's padded rows h and iteration
+    counts (negative: no wheel point found along the rail normal). Such points are "far apart"
+    (gap 1 m) when no neighbour overlaps; next to the overlap they would silently drop contact,
+    so there they raise a SolverError whose message starts with ``where``."""
+    hk = h[:grid.nx, :grid.ny].copy()
+    failed = iterations[:grid.nx, :grid.ny] < 0
+    if failed.any():
+        overlap = np.pad(np.where(failed, 1.0, hk) < 0.0, 1)
+        near = overlap[:-2, 1:-1] | overlap[2:, 1:-1] | overlap[1:-1, :-2] | overlap[1:-1, 2:]
+        if np.any(failed & near):
+            raise SolverError(f"{where}: {int(np.sum(failed & near))} grid points next to the overlap "
+                              "found no wheel point along the rail normal")
+        hk[failed] = 1.0
+    return hk
 
 
 def _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads=None,
