@@ -341,7 +341,7 @@ class TrackModel:
         """Move the window by whole bays so that its centre is within half a bay of
         ``lam_vehicle``; returns the number of bays moved (negative: backwards)."""
         spacing = self.mesh.spacing
-        bays = int(np.round((lam_vehicle - self.centre) / spacing))
+        bays = round((float(lam_vehicle) - self.centre) / spacing)   # half to even, as np.round
         if bays == 0:
             return 0
         if abs(bays) >= self.mesh.bays:
