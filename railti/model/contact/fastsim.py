@@ -95,10 +95,12 @@ def _fill_rows(rows: np.ndarray, a, b, normal_force, creepage, mu, speed, G: flo
     rows[:, 11], rows[:, 12] = scale
     rows[:, 13] = 1.0 if bound == "elliptic" else 0.0
     a, b = rows[:, 0], rows[:, 1]
-    r11, r22, r23 = _inverse_creepage_coefficients(a / b, nu)
-    rows[:, 7] = a * r11 * (8.0 / (3.0 * G))
-    rows[:, 8] = a * r22 * (8.0 / (3.0 * G))
-    rows[:, 9] = a * np.sqrt(a / b) * r23 * (math.pi / (4.0 * G))          # π a² / (4 G √(ab) C23)
+    g = a / b
+    r11, r22, r23 = _inverse_creepage_coefficients(g, nu)
+    k12 = 8.0 / (3.0 * G)
+    rows[:, 7] = a * r11 * k12
+    rows[:, 8] = a * r22 * k12
+    rows[:, 9] = a * np.sqrt(g) * r23 * (math.pi / (4.0 * G))          # π a² / (4 G √(ab) C23)
     if flexibility == "weighted":
         L = rows[:, 7:10]
         c = np.sqrt(a * b)
