@@ -237,10 +237,12 @@ class RailState:
         t0 = time.perf_counter()
         nw = lam.size
         out = np.zeros((3, nw, 2, 2))     # displacement, velocity, acceleration
-        for i in range(nw):
-            model = self.tracks[self.groups[i]]
-            for c, rail in enumerate(("left", "right")):
-                out[:, i, c] = rail_top_state(model, RAILS[rail], float(lam[i]))
+        groups = np.asarray(self.groups)
+        for g, model in enumerate(self.tracks):
+            idx = np.flatnonzero(groups == g)
+            rails = np.array([RAILS["left"], RAILS["right"]] * idx.size)
+            top = model.rail_top_states(rails, lam[idx].repeat(2), head_height=RAIL_HEAD_HEIGHT)
+            out[:, idx] = top.reshape(3, idx.size, 2, 2)
         self.t0, self.disp, self.vel, self.acc = t, out[0], out[1], out[2]
         self.seconds += time.perf_counter() - t0
 
@@ -262,18 +264,6 @@ class RailState:
             d = self.disp + tau * self.vel + 0.25 * tau * tau * self.acc
             out.dz, out.dy = out.dz + d[..., 0], out.dy + d[..., 1]
         return out
-
-
-def rail_top_state(model, rail: int, lam: float) -> np.ndarray:
-    """(3, 2): displacement, velocity and acceleration (rows) of the rail top of ``rail``
-    (0 right, 1 left) at distance lam in a TrackModel window: columns vertical [m] and
-    lateral [m] (the beam's lateral motion minus its roll times the head height)."""
-    dofs, wts = model.mesh.point(rail, lam - model.origin)
-    out = np.empty((3, 2))
-    for k, x in enumerate((model.u, model.v, model.a)):
-        w, v, r = (wts[row] @ x[dofs[row]] for row in (2, 1, 3))
-        out[k] = (w, v - RAIL_HEAD_HEIGHT * r)
-    return out
 
 
 class SurfaceIrregularities:
