@@ -250,3 +250,110 @@ def test_single_tread_patch_unchanged(setup):
     patch_creepage(track, pose, MOTION, patch)
     expected = patch.creepage * patch.speed / V
     np.testing.assert_allclose(contact.evaluate(kinematics(pose, MOTION)).creepage[0, 0], expected, atol=1e-8)
+
+
+def _reference_wheel(table, material, kin, rails, irregularity, i, c):
+    """One wheel of TabulatedContact.evaluate (tangential "linear") written out patch by patch
+    from the module docstring, with the table columns interpolated by np.interp: (force (3,),
+    moment (3,), point (3,), normal, creepage (3,), in_contact, patch normals (P,))."""
+    from railti.model.contact.kalker import creepage_coefficient_array
+    from railti.model.track_contact import _C
+
+    s = 1.0 if c == 0 else -1.0
+    lat = table.lateral
+    pos, (phi, _theta, psi), om = kin.position[i], kin.angles[i], kin.omega[i]
+    shift = pos[1] - rails.dy[i, c]
+    roll_t, z_t = np.interp(shift, lat, table.roll), np.interp(shift, lat, table.vertical)
+    G, nu, V = material.G, material.nu, kin.speed
+    rows = []
+    for k in range(table.patches.shape[2]):
+        col = {name: float(np.interp(shift, lat, table.patches[:, c, k, j])) for name, j in _C.items()}
+        gamma = col["contact_angle"]
+        cg, sg = np.cos(gamma), np.sin(gamma)
+        e, h = col["point_y"] - shift, -(col["point_z"] - z_t)
+        d_z, d_roll = pos[2] - rails.dz[i, c] - z_t, phi - roll_t
+        lead = col["lead"] / (1.0 + s * phi * np.tan(gamma)) - s * e
+        x_c = s * psi * lead
+        irr = irregularity(np.array(kin.station[i] + pos[0] + x_c), np.array(col["y_rail"]), np.array(s))
+        delta = (-(d_z * cg + d_roll * (e * cg - s * h * sg)) - col["gap"] + 0.5 * psi ** 2 * sg * lead
+                 + cg * float(irr))
+        delta = min(delta, col["cap"])
+        depth = max(delta, 0.0)
+        normal = col["cN"] * depth ** 1.5
+        r = np.array([x_c, e, -h + d_roll * e])
+        slip = kin.velocity_abs[i] - np.array([0.0, rails.vy[i, c], rails.vz[i, c]]) + np.cross(om, r)
+        creep = np.array([slip[0], slip[1] * cg + slip[2] * s * sg, om[2] * cg - om[1] * s * sg]) / V
+        tang = np.zeros(3)
+        if delta > 0.0:
+            a, b = col["ca"] * depth ** 0.5, col["cb"] * depth ** 0.5
+            C11, C22, C23, C33 = creepage_coefficient_array(np.array([a / b]), nu)[0]
+            ab, rc = a * b, np.sqrt(a * b)
+            tang = np.array([-G * ab * C11 * creep[0], -G * ab * (C22 * creep[1] + rc * C23 * creep[2]),
+                             G * ab * rc * C23 * creep[1] - G * ab * ab * C33 * creep[2]])
+        n_vec, t2 = np.array([0.0, -s * sg, cg]), np.array([0.0, cg, s * sg])
+        force = tang[0] * np.array([1.0, 0.0, 0.0]) + tang[1] * t2 + normal * n_vec
+        rows.append(dict(delta=delta, normal=normal, point=pos + r, force=force, spin=tang[2] * n_vec,
+                         creep=creep, weight=normal * cg))
+    on = [p["delta"] > 0.0 for p in rows]
+    dominant = max(range(len(rows)), key=lambda k: rows[k]["normal"] if on[k] else rows[k]["delta"] - 1.0)
+    wsum = sum(p["weight"] for p in rows)
+    ref = (sum(p["weight"] * p["point"] for p in rows) / wsum) if wsum > 0.0 else rows[dominant]["point"]
+    moment = sum(np.cross(p["point"] - ref, p["force"]) + p["spin"] for p in rows)
+    return (sum(p["force"] for p in rows), moment, ref, sum(p["normal"] for p in rows), rows[dominant]["creep"],
+            any(on), np.array([p["normal"] for p in rows]))
+
+
+def test_vectorised_evaluation_matches_a_patch_by_patch_reference(setup):
+    # The vectorised TabulatedContact.evaluate (table gather, approach, yaw shift, creepages,
+    # Hertz, per-wheel sums) against _reference_wheel: the same formulas written out per patch
+    # with np.interp on the table and np.cross, on random kinematics of 4 wheelsets (yaw to
+    # 10 mrad, roll, rail offsets and rates, a rail irregularity) that include a wheel with two
+    # loaded patches (3.5 mm, 30 µm sink: the two-point region of S1002 / UIC60) and lifted
+    # wheels. Both sides round differently only (tan γ vs sin/cos, np.cross): 1e-9 relative to
+    # each quantity's scale is far below any modelling effect and far above the rounding.
+    from railti.model.track_contact import RailInputs
+
+    table, _track, material = setup
+    rng = np.random.default_rng(5)
+    nw = 4
+    shifts = np.array([0.0035, 0.0062, rng.uniform(-0.008, 0.008), rng.uniform(-0.004, 0.004)])
+    sinks = np.array([3.0e-5, 6.0e-5, rng.uniform(2e-5, 1e-4), -5.0e-5])      # the last lifted off
+    rails = RailInputs(dy=rng.uniform(-2e-4, 2e-4, (nw, 2)), dz=rng.uniform(-2e-4, 2e-4, (nw, 2)),
+                       vy=rng.uniform(-0.01, 0.01, (nw, 2)), vz=rng.uniform(-0.01, 0.01, (nw, 2)))
+    rails.dy[0], rails.dz[0] = 0.0, 0.0                      # wheelset 0 exactly at the two-point pose
+    angles = np.column_stack([np.interp(shifts, table.lateral, table.roll) + rng.uniform(-1e-4, 1e-4, nw),
+                              rng.uniform(0.0, 6.0, nw), rng.uniform(-0.01, 0.01, nw)])
+    angles[0, 2] = 0.002
+    position = np.column_stack([rng.uniform(-1.0, 1.0, nw), shifts,
+                                np.interp(shifts, table.lateral, table.vertical) - sinks])
+    position[1, 2] -= 0.5 * (rails.dz[1, 0] + rails.dz[1, 1])
+    rotation = rotation_zxy(angles)
+    omega = (V / 0.46) * rotation[:, :, 1] + rng.uniform(-0.05, 0.05, (nw, 3))
+    velocity_abs = np.column_stack([V + rng.uniform(-0.1, 0.1, nw), rng.uniform(-0.02, 0.02, (nw, 2))])
+    kin = WheelsetKinematics(time=0.0, speed=V, station=rng.uniform(0.0, 10.0, nw), position=position,
+                             angles=angles, rotation=rotation, velocity=velocity_abs - [V, 0.0, 0.0],
+                             velocity_abs=velocity_abs, omega=omega, frame_omega=np.zeros((nw, 3)),
+                             rolling_radius=np.full(nw, 0.46))
+
+    def irregularity(x, y_rail, side):
+        return 1e-5 * np.sin(7.0 * x + 300.0 * y_rail) * side
+
+    contact = TabulatedContact(table, material, tangential="linear", rails=lambda t, k: rails,
+                               rail_irregularity=irregularity)
+    forces = contact.evaluate(kin)
+    two = lifted = 0
+    for i in range(nw):
+        for c in range(2):
+            force, moment, point, normal, creep, on, patch_normal = _reference_wheel(
+                table, material, kin, rails, irregularity, i, c)
+            two += np.count_nonzero(patch_normal) == 2
+            lifted += not on
+            assert forces.in_contact[i, c] == on
+            np.testing.assert_allclose(contact.last.patch_normal[i, c], patch_normal, rtol=1e-9,
+                                       atol=1e-9 * max(normal, 1.0))
+            np.testing.assert_allclose(forces.normal[i, c], normal, rtol=1e-9, atol=1e-9)
+            np.testing.assert_allclose(forces.force[i, c], force, rtol=0, atol=1e-9 * max(normal, 1.0))
+            np.testing.assert_allclose(forces.moment[i, c], moment, rtol=0, atol=1e-9 * max(normal, 1.0))
+            np.testing.assert_allclose(forces.point[i, c], point, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(forces.creepage[i, c], creep, rtol=0, atol=1e-12)
+    assert two >= 1 and lifted >= 2        # the cases the test is about occurred

@@ -75,6 +75,7 @@ from railti.model.vehicle import ContactForces, WheelsetKinematics
 RAIL_HEAD_HEIGHT = 0.091   # m, UIC60: rail top above the neutral axis (roll axis of the beam)
 NADAL_FLANGE_ANGLE = math.radians(70.0)
 RAILS = {"right": 0, "left": 1}
+_RAIL_SIDE = np.array([1.0, -1.0])      # wheel 0 (left) on the rail at +y
 DYNAMIC_LOAD_FACTOR = 2.0    # the coupling limit is checked for wheel loads up to 2× those of y0
 IRREGULARITY_SPACING = 0.01  # m: linear interpolation of a 1 m wavelength errs by 5e-4 of its amplitude
 
@@ -211,6 +212,10 @@ class RailState:
             dy, dz = self._irregular(self._grid)
             self._samples = np.concatenate([dy, dz], axis=1)                 # (n, 4)
             self._slopes = np.gradient(self._samples, spacing, axis=0)
+            # per interval k: (values and slopes at k, at k + 1) in one row (n − 1, 2, 8)
+            both = np.concatenate([self._samples, self._slopes], axis=1)
+            self._pairs = np.ascontiguousarray(np.stack([both[:-1], both[1:]], axis=1))
+            self._last_u = self._grid.size - 1.000001
         self.tracks = tracks or []
         self.groups = groups
         self.rail_origin = rail_origin
@@ -248,22 +253,23 @@ class RailState:
 
     def __call__(self, t: float, kin: WheelsetKinematics) -> RailInputs:
         nw = kin.position.shape[0]
-        out = RailInputs.zero(nw)
-        lam = self.lam(kin)
+        zero = np.zeros((nw, 2))
+        dy = dz = vy = vz = zero
         if self.irregular:
-            u = np.clip(lam / self._spacing, 0.0, self._grid.size - 1.000001)
+            u = np.minimum(np.maximum((kin.station + kin.position[:, 0]) / self._spacing, 0.0), self._last_u)
             k = u.astype(int)
             w = (u - k)[:, None]
-            values = self._samples[k] * (1.0 - w) + self._samples[k + 1] * w
-            out.dy, out.dz = values[:, 0:2], values[:, 2:4]
+            pair = self._pairs[k]                          # (nw, 2, 8) at nodes k and k + 1
+            values = pair[:, 0] * (1.0 - w) + pair[:, 1] * w
+            dy, dz = values[:, 0:2], values[:, 2:4]
             if not self.static:
-                rates = kin.speed * (self._slopes[k] * (1.0 - w) + self._slopes[k + 1] * w)
-                out.vy, out.vz = rates[:, 0:2], rates[:, 2:4]
+                rates = kin.speed * values[:, 4:8]
+                vy, vz = rates[:, 0:2], rates[:, 2:4]
         if self.disp is not None:
             tau = t - self.t0
             d = self.disp + tau * self.vel + 0.25 * tau * tau * self.acc
-            out.dz, out.dy = out.dz + d[..., 0], out.dy + d[..., 1]
-        return out
+            dz, dy = dz + d[..., 0], dy + d[..., 1]
+        return RailInputs(dy, dz, vy, vz)
 
 
 class SurfaceIrregularities:
@@ -370,22 +376,22 @@ class Simulation:
         return [self.start + self.vehicle.speed * t + float(np.mean(x[g == k])) for k in range(len(self.tracks))]
 
     def rail_loads(self, kin: WheelsetKinematics, forces: ContactForces) -> list[list]:
-        """Loads on the rails of each track window: (rail, λ, −force, moment_x) per wheel."""
+        """Loads on the rails of each track window: (rail, λ, −force, moment_x) per loaded
+        wheel, the force (3,) [N] and λ, moment_x [m], [N m] as Python floats."""
         loads = [[] for _ in self.tracks]
-        lam = self.rails.lam(kin)
+        f = -forces.force                                        # (nw, 2, 3) on the rails
+        axis_y = _RAIL_SIDE * self.wheel_track.rail_origin      # each rail's roll axis [m]
+        if self.rails.disp is not None:
+            axis_y = axis_y + self.rails.disp[..., 1]
+        moment = ((forces.point[..., 1] - axis_y) * f[..., 2] - RAIL_HEAD_HEIGHT * f[..., 1]).tolist()
+        loaded = f.any(axis=-1).tolist()
+        lam, force = self.rails.lam(kin).tolist(), f.tolist()
         for i in range(self.nw):
+            group = loads[self.groups[i]]
             for c, rail in enumerate(("left", "right")):
-                f = -forces.force[i, c]
-                if not np.any(f):
-                    continue
-                axis_y = (1.0 if c == 0 else -1.0) * self.wheel_track.rail_origin + self._rail_lateral(i, c)
-                e = forces.point[i, c, 1] - axis_y
-                moment = e * f[2] - RAIL_HEAD_HEIGHT * f[1]
-                loads[self.groups[i]].append((rail, float(lam[i]), f, float(moment)))
+                if loaded[i][c]:
+                    group.append((rail, lam[i], force[i][c], moment[i][c]))
         return loads
-
-    def _rail_lateral(self, i: int, c: int) -> float:
-        return 0.0 if self.rails.disp is None else float(self.rails.disp[i, c, 1])
 
     def initial_state(self) -> np.ndarray:
         """Static equilibrium of the vehicle at t = 0 on the (deflected) track, then the

@@ -138,8 +138,13 @@ class ContactTable:
                                self.patches.reshape(n, 2, P * m)], axis=2).reshape(2 * n, 2 + P * m)
         slope = np.zeros_like(node)         # per unit shift, towards the next node
         slope[:-2] = (node[2:] - node[:-2]) / np.repeat(np.diff(self.lateral), 2)[:, None]
-        object.__setattr__(self, "_node", node)
-        object.__setattr__(self, "_slope", slope)
+        # the interval of nodes (k, k + 1) per wheel: (n − 1, 2, 2, 3 + P m) rows [node, slope],
+        # each with the interval's lower shift appended (one gather per look-up)
+        rows = np.stack([node, slope], axis=1).reshape(n, 2, 2, 2 + P * m)[:-1]
+        low = np.broadcast_to(self.lateral[:-1, None, None, None], rows.shape[:3] + (1,))
+        object.__setattr__(self, "_rows", np.ascontiguousarray(np.concatenate([rows, low], axis=3)))
+        object.__setattr__(self, "_upper", np.ascontiguousarray(self.lateral[1:]))
+        object.__setattr__(self, "_ends", (float(self.lateral[0]), float(self.lateral[-1])))
 
     @property
     def wheel(self) -> np.ndarray:
@@ -159,13 +164,19 @@ class ContactTable:
         """Linear interpolation at shifts y (nw, 2) (each wheel its own): (roll (nw, 2),
         vertical (nw, 2), patch columns (nw, 2, N_PATCHES, m), inside (nw, 2) bool: y within
         the table; outside, the end values)."""
-        lat = self.lateral
-        yc = np.minimum(np.maximum(y, lat[0]), lat[-1])
-        k = np.maximum(np.searchsorted(lat, yc) - 1, 0)
-        row = 2 * k + _WHEEL_INDEX
-        vals = self._node[row] + (yc - lat[k])[..., None] * self._slope[row]
-        return (vals[..., 0], vals[..., 1], vals[..., 2:].reshape(y.shape + (self.patches.shape[2], len(_COLS))),
+        vals, yc = self._interpolate(y)
+        return (vals[..., 0], vals[..., 1], vals[..., 2:-1].reshape(y.shape + (self.patches.shape[2], len(_COLS))),
                 yc == y)
+
+    def _interpolate(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(rows (nw, 2, 3 + P m): roll, vertical, the patch columns flat and a last column
+        to ignore, interpolated at y (nw, 2) clamped to the table; the clamped y (nw, 2))."""
+        lo, hi = self._ends
+        yc = np.minimum(np.maximum(y, lo), hi)
+        # interval k: lateral[k] < yc <= lateral[k + 1] (k = 0 at the first node)
+        r = self._rows[np.searchsorted(self._upper, yc), _WHEEL_INDEX]       # (nw, 2, 2, W)
+        node = r[..., 0, :]
+        return node + (yc - node[..., -1])[..., None] * r[..., 1, :], yc
 
 
 _TABLE_CACHE: dict = {}
@@ -409,6 +420,8 @@ class StageTimes:
 
 _S3 = SIDES[None, :, None]                     # side sign per (wheelset, wheel, patch)
 _WHEEL_INDEX = np.arange(2)
+_CROSS_A = np.array([1, 2, 0, 2, 0, 1])         # a × b = a[A] b[B] over the first three minus the last
+_CROSS_B = np.array([2, 0, 1, 1, 2, 0])
 
 
 class TabulatedContact:
@@ -456,11 +469,13 @@ class TabulatedContact:
         self._last, self._pending = value, None
 
     @staticmethod
-    def _detail(forces, pick, pk, normal, approach, in_contact, depth, p0, gamma, inside) -> ContactDetail:
+    def _detail(forces, pick, pk, normal, approach, in_contact, depth, gamma, inside) -> ContactDetail:
         # equivalent approach 3N / (2 dN/dδ), dN_k/dδ_k = 3N_k / (2δ_k)
         stiff = np.divide(normal, depth, out=np.zeros_like(normal), where=in_contact).sum(axis=-1)
         any_on = forces.in_contact
         eq = np.where(any_on, forces.normal / np.where(any_on, stiff, 1.0), approach.max(axis=-1))
+        a, b = pk[..., 0], pk[..., 1]
+        p0 = (1.5 / math.pi) * normal / np.where(in_contact, a * b, 1.0)
         return ContactDetail(
             normal=forces.normal, approach=eq, a=pick[..., 0], b=pick[..., 1], p0=p0.max(axis=-1),
             contact_angle=pick[..., 2], y_rail=pick[..., 3], in_contact=any_on, inside=inside,
@@ -473,16 +488,26 @@ class TabulatedContact:
         V = kin.speed
         if not V > 0.0:
             raise InputError(f"contact: the creepages need a running speed > 0 m/s, got {V:g}")
-        nw = kin.position.shape[0]
-        P = self.table.patches.shape[2]
+        pos, ang = kin.position, kin.angles
+        nw = pos.shape[0]
+        P = N_PATCHES
         s = _S3
         rails = self.rails(kin.time, kin) if self.rails is not None else RailInputs.zero(nw)
-        pos, ang = kin.position, kin.angles
         shift = pos[:, 1:2] - rails.dy                      # each wheel's shift from its rail
-        roll_t, z_t, c, inside = self.table.lookup(shift)
+        vals, yc = self.table._interpolate(shift)
+        roll_t, z_t = vals[..., 0], vals[..., 1]
+        c = vals[..., 2:-1].reshape(nw, 2, P, len(_COLS))
+        # per patch: a, b, γ, y_rail, creepage (4:7), tangential (7:10), point (10:13), N (13)
+        pk = np.empty((nw, 2, P, 14))
         gamma = c[..., _GAMMA]
-        cg, sg = np.cos(gamma), np.sin(gamma)
-        ssg = s * sg
+        pk[..., 2] = gamma
+        pk[..., 3] = c[..., _YR]
+        # trig (nw, 2, P, 3): −s sin γ, cos γ, s sin γ (the normal's y, z and t₂'s z)
+        trig = np.empty((nw, 2, P, 3))
+        cg = np.cos(gamma, out=trig[..., 1])
+        sg = np.sin(gamma)
+        ssg = np.multiply(s, sg, out=trig[..., 2])
+        np.negative(ssg, out=trig[..., 0])
         arm = c[..., _PY] - shift[..., None]                # e: contact point from the centre
         rel_z = c[..., _PZ] - z_t[..., None]                # −h
         d_z = (pos[:, 2:3] - rails.dz - z_t)[..., None]
@@ -498,40 +523,35 @@ class TabulatedContact:
         in_contact = approach > 0.0
         depth = np.maximum(approach, 0.0)
 
-        # per patch: a, b, γ, y_rail, creepage (4:7), tangential (7:10), point (10:13)
-        pk = np.empty((nw, 2, P, 13))
-        pk[..., 2] = gamma
-        pk[..., 3] = c[..., _YR]
         # rigid slip of the wheel at each contact point relative to the rail surface, over V
-        rel_z = rel_z + d_roll * arm
+        rel_z += d_roll * arm
         om, va, inv_v = kin.omega, kin.velocity_abs, 1.0 / V
         wx, wy, wz = om[:, 0, None, None], om[:, 1, None, None], om[:, 2, None, None]
         slip_y = (va[:, 1:2] - rails.vy)[..., None] + wz * x_c - wx * rel_z
         slip_z = (va[:, 2:3] - rails.vz)[..., None] + wx * arm - wy * x_c
-        pk[..., 4] = (va[:, 0, None, None] + wy * rel_z - wz * arm) * inv_v
-        pk[..., 5] = (slip_y * cg + slip_z * ssg) * inv_v
-        pk[..., 6] = (wz * cg - wy * ssg) * inv_v
-        pk[..., 10] = pos[:, 0, None, None] + x_c
-        pk[..., 11] = pos[:, 1, None, None] + arm
-        pk[..., 12] = pos[:, 2, None, None] + rel_z
+        np.multiply(va[:, 0, None, None] + wy * rel_z - wz * arm, inv_v, out=pk[..., 4])
+        np.multiply(slip_y * cg + slip_z * ssg, inv_v, out=pk[..., 5])
+        np.multiply(wz * cg - wy * ssg, inv_v, out=pk[..., 6])
+        np.add(pos[:, 0, None, None], x_c, out=pk[..., 10])
+        np.add(pos[:, 1, None, None], arm, out=pk[..., 11])
+        np.add(pos[:, 2, None, None], rel_z, out=pk[..., 12])
         t1 = time.perf_counter()
 
         sqrt_d = np.sqrt(depth)
-        normal = c[..., _CN] * depth * sqrt_d
-        a = np.multiply(c[..., _CA], sqrt_d, out=pk[..., 0])
-        b = np.multiply(c[..., _CB], sqrt_d, out=pk[..., 1])
-        p0 = (1.5 / math.pi) * normal / np.where(in_contact, a * b, 1.0)
+        normal = np.multiply(c[..., _CN] * depth, sqrt_d, out=pk[..., 13])
+        np.multiply(c[..., _CA:_CB + 1], sqrt_d[..., None], out=pk[..., 0:2])
         t2 = time.perf_counter()
 
-        flat = pk.reshape(-1, 13)
+        flat = pk.reshape(-1, 14)
         flat[:, 7:10] = 0.0
-        on = np.flatnonzero(in_contact)
+        on = in_contact.reshape(-1).nonzero()[0]
         if on.size:
-            flat[on, 7:10] = self._tangential(flat[on, 0], flat[on, 1], normal.ravel()[on], flat[on, 4:7], V)
+            rows = flat[on]
+            flat[on, 7:10] = self._tangential(rows[:, 0], rows[:, 1], rows[:, 13], rows[:, 4:7], V)
         t3 = time.perf_counter()
 
-        forces, pick = self._per_wheel(pk, normal, approach, in_contact, cg, ssg)
-        self._pending = (forces, pick, pk, normal, approach, in_contact, depth, p0, gamma, inside)
+        forces, pick = self._per_wheel(pk, normal, approach, in_contact, trig)
+        self._pending = (forces, pick, pk, normal, approach, in_contact, depth, gamma, yc == shift)
         self._last = None
         tm = self.times
         tm.geometry += (t1 - t0) + (time.perf_counter() - t3)
@@ -555,36 +575,40 @@ class TabulatedContact:
         return out
 
     @staticmethod
-    def _per_wheel(pk, normal, approach, in_contact, cg, ssg) -> tuple[ContactForces, np.ndarray]:
+    def _per_wheel(pk, normal, approach, in_contact, trig) -> tuple[ContactForces, np.ndarray]:
         """Sum the two patches of each wheel: ContactForces at the wheel's contact point (the
         patches' points weighted by their vertical loads N cos γ; the dominant patch's when
-        lifted off), and the dominant patch's row of ``pk`` (nw, 2, 13) (largest normal force,
-        or largest approach when lifted off)."""
+        lifted off), and the dominant patch's row of ``pk`` (nw, 2, 14) (largest normal force,
+        or largest approach when lifted off). ``trig`` (nw, 2, 2, 3): −s sin γ, cos γ, s sin γ."""
         tang, point = pk[..., 7:10], pk[..., 10:13]
         key = np.where(in_contact, normal, approach - 1.0)
         second = key[..., 1] > key[..., 0]                   # patch 1 dominant
         pick = np.where(second[..., None], pk[:, :, 1], pk[:, :, 0])
+        # patch force F_x e_x + F_y t₂ + N n, t₂ = (0, cos γ, s sin γ), n = (0, −s sin γ, cos γ)
         force = np.empty(point.shape)
         force[..., 0] = tang[..., 0]
-        force[..., 1] = tang[..., 1] * cg - normal * ssg
-        force[..., 2] = tang[..., 1] * ssg + normal * cg
-        weight = normal * cg
-        wsum = weight[..., 0] + weight[..., 1]
-        on = wsum > 0.0
+        n_yz = normal[..., None] * trig[..., 0:2]
+        np.add(tang[..., 1, None] * trig[..., 1:3], n_yz, out=force[..., 1:3])
+        weight = n_yz[..., 1]                                # vertical load N cos γ of each patch
+        w1 = weight[..., 1]
+        wsum = weight[..., 0] + w1
         # reference point p0 + t (p1 − p0); the moments of the patch forces about it sum to
         # (p1 − p0) × [(1 − t) F1 − t F0]
-        t = np.where(on, weight[..., 1] / np.where(on, wsum, 1.0), second)[..., None]
-        p0, d = point[:, :, 0], point[:, :, 1] - point[:, :, 0]
-        f0, f1 = force[:, :, 0], force[:, :, 1]
-        g = f1 - t * (f0 + f1)
-        moment = np.empty(d.shape)
-        mz0, mz1 = tang[:, :, 0, 2], tang[:, :, 1, 2]
-        moment[..., 0] = d[..., 1] * g[..., 2] - d[..., 2] * g[..., 1]
-        moment[..., 1] = d[..., 2] * g[..., 0] - d[..., 0] * g[..., 2] - (mz0 * ssg[..., 0] + mz1 * ssg[..., 1])
-        moment[..., 2] = d[..., 0] * g[..., 1] - d[..., 1] * g[..., 0] + (mz0 * cg[..., 0] + mz1 * cg[..., 1])
-        total = normal[..., 0] + normal[..., 1]
-        return ContactForces(force=f0 + f1, moment=moment, point=p0 + t * d, normal=total, creepage=pick[..., 4:7],
-                             in_contact=in_contact[..., 0] | in_contact[..., 1]), pick
+        t = np.divide(w1, wsum, out=second.astype(float), where=wsum > 0.0)[..., None]
+        p0 = point[:, :, 0]
+        d = point[:, :, 1] - p0
+        f1 = force[:, :, 1]
+        total_force = force[:, :, 0] + f1
+        g = f1 - t * total_force
+        cross = d[..., _CROSS_A] * g[..., _CROSS_B]          # d × g = cross[:3] − cross[3:]
+        moment = cross[..., :3] - cross[..., 3:]
+        # plus the patches' spin moments Mz n: (0, −Σ Mz s sin γ, Σ Mz cos γ)
+        mz = tang[..., 2, None] * trig[..., 0:2]
+        moment[..., 1:3] += mz[:, :, 0] + mz[:, :, 1]
+        d *= t
+        d += p0
+        return ContactForces(force=total_force, moment=moment, point=d, normal=normal[..., 0] + normal[..., 1],
+                             creepage=pick[..., 4:7], in_contact=in_contact[..., 0] | in_contact[..., 1]), pick
 
     def _tangential(self, a, b, normal, creepage, V) -> np.ndarray:
         """(m, 3) Fx, Fy [N], Mz [N m] of m patches in their contact frames."""
