@@ -292,8 +292,8 @@ def _reference_wheel(table, material, kin, rails, irregularity, i, c):
                              G * ab * rc * C23 * creep[1] - G * ab * ab * C33 * creep[2]])
         n_vec, t2 = np.array([0.0, -s * sg, cg]), np.array([0.0, cg, s * sg])
         force = tang[0] * np.array([1.0, 0.0, 0.0]) + tang[1] * t2 + normal * n_vec
-        rows.append(dict(delta=delta, normal=normal, point=pos + r, force=force, spin=tang[2] * n_vec,
-                         creep=creep, weight=normal * cg))
+        rows.append({"delta": delta, "normal": normal, "point": pos + r, "force": force, "spin": tang[2] * n_vec,
+                     "creep": creep, "weight": normal * cg})
     on = [p["delta"] > 0.0 for p in rows]
     dominant = max(range(len(rows)), key=lambda k: rows[k]["normal"] if on[k] else rows[k]["delta"] - 1.0)
     wsum = sum(p["weight"] for p in rows)

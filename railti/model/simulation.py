@@ -259,7 +259,7 @@ class RailState:
             u = np.minimum(np.maximum((kin.station + kin.position[:, 0]) / self._spacing, 0.0), self._last_u)
             k = u.astype(int)
             w = (u - k)[:, None]
-            pair = self._pairs[k]                          # (nw, 2, 8) at nodes k and k + 1
+            pair = self._pairs.take(k, axis=0)                        # (nw, 2, 8) at nodes k and k + 1
             values = pair[:, 0] * (1.0 - w) + pair[:, 1] * w
             dy, dz = values[:, 0:2], values[:, 2:4]
             if not self.static:

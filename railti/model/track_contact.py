@@ -546,7 +546,7 @@ class TabulatedContact:
         flat[:, 7:10] = 0.0
         on = in_contact.reshape(-1).nonzero()[0]
         if on.size:
-            rows = flat[on]
+            rows = flat.take(on, axis=0)
             flat[on, 7:10] = self._tangential(rows[:, 0], rows[:, 1], rows[:, 13], rows[:, 4:7], V)
         t3 = time.perf_counter()
 
