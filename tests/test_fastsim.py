@@ -194,3 +194,28 @@ def test_cached_coefficients_equal_kalker_table():
         fs.patch_rows(np.nan, 4e-3, FN, (0, 0, 0), MU, V, MAT.G, MAT.nu)
     with pytest.raises(InputError):
         fs.patch_rows(5e-3, 4e-3, FN, (0, 0, 0), MU, V, MAT.G, 0.6)
+
+
+def test_bound_launch_equals_plain_launch():
+    # BoundLaunch relaunches a captured Taichi launch context on the same buffer: each launch
+    # must see the buffer's current contents and give bit-for-bit the results of the plain
+    # kernel call on a copy (same compiled kernel, same inputs: exact equality).
+    from railti.kernels import BoundLaunch
+    from railti.kernels.fastsim import C_NX, C_NY, N_PARAMS, ROW, _fastsim_serial
+
+    rng = np.random.default_rng(11)
+    buf = np.zeros((6, ROW))
+    launch = BoundLaunch(_fastsim_serial, buf)
+    outs = []
+    for k in range(3):
+        buf[:, :N_PARAMS] = _random_rows(6, rng)
+        buf[:, C_NX], buf[:, C_NY] = 12, 9
+        plain = buf.copy()
+        _fastsim_serial(plain)
+        launch()
+        assert np.array_equal(buf, plain)
+        outs.append(buf.copy())
+    assert launch.bound                  # the captured path ran (Taichi 1.7.4 internals)
+    assert not np.array_equal(outs[1], outs[2])
+    with pytest.raises(ValueError):
+        BoundLaunch(_fastsim_serial, np.zeros((ROW, 6)).T)

@@ -60,3 +60,55 @@ def runtime():
                         offline_cache_file_path=str(path), log_level=ti.WARN)
                 _initialised = True
     return ti
+
+
+
+class BoundLaunch:
+    """A launcher of ``kernel`` on fixed, C-contiguous NumPy arrays ``arrays`` (its only
+    arguments, all ``ti.types.ndarray``): ``launch()`` runs it like ``kernel(*arrays)``.
+
+    Taichi's ``__call__`` spends ≈ 20 µs of Python per launch on this machine (argument
+    checks, a new launch context, the compiled-kernel look-up), as much as the work of a
+    time step's vehicle right-hand side. The first call goes through it (compiling the
+    kernel, checking the arguments); the launcher then keeps the compiled kernel and a launch
+    context holding the arrays' addresses and shapes, and relaunches that (≈ 1 µs). The
+    arrays must stay allocated with their shape for the launcher's lifetime (it holds
+    references to them); their contents may change freely. Falls back to the plain call
+    where this Taichi's internals differ (written against 1.7.4). Kernels are launched from
+    one thread (module rules), and so is a launcher."""
+
+    def __init__(self, kernel, *arrays):
+        import numpy as np
+
+        for a in arrays:
+            if not (isinstance(a, np.ndarray) and a.flags.c_contiguous):
+                raise ValueError("BoundLaunch needs C-contiguous NumPy arrays")
+        self.kernel, self.arrays = kernel, arrays
+        self._fast = None
+        self.bound = False      # True once the captured launch context is in use
+
+    def __call__(self) -> None:
+        if self._fast is not None:
+            self._fast()
+            return
+        self.kernel(*self.arrays)
+        fast = self._capture()
+        self.bound = fast is not None
+        self._fast = fast or (lambda: self.kernel(*self.arrays))
+
+    def _capture(self):
+        from taichi.lang import impl
+
+        arrays = self.arrays
+        try:
+            primal = self.kernel._primal
+            t_kernel = primal.compiled_kernels[primal.ensure_compiled(*arrays)]
+            prog = impl.get_runtime().prog
+            compiled = prog.compile_kernel(prog.config(), prog.get_device_caps(), t_kernel)
+            ctx = t_kernel.make_launch_context()
+            for i, a in enumerate(arrays):
+                ctx.set_arg_external_array_with_shape((i,), int(a.ctypes.data), a.nbytes, a.shape, 0)
+            launch = prog.launch_kernel
+        except (AttributeError, KeyError, TypeError):
+            return None
+        return lambda: launch(compiled, ctx)

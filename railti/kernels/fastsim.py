@@ -37,12 +37,14 @@ argument on this machine, as much as the march of a run-sized batch (16 patches 
 written by the kernel (columns :data:`C_TOTALS` …); only the kernels that store the traction
 grids take the grid as a second array. :func:`packed_buffer` hands out one such buffer per
 batch size, reused from call to call, so a time step allocates nothing but its result.
+:func:`run_packed` launches on such a buffer through :class:`railti.kernels.BoundLaunch` (a
+captured launch context, ≈ 1 µs of Python instead of ≈ 20 µs).
 """
 
 
 import numpy as np  # no "from __future__ import annotations": Taichi reads the annotations
 
-from railti.kernels import runtime
+from railti.kernels import BoundLaunch, runtime
 
 ti = runtime()
 
@@ -266,6 +268,7 @@ def _fastsim_grid_parallel(buf: ti.types.ndarray(dtype=ti.f64, ndim=2),
 SERIAL_ELEMENTS = 20_000
 
 _BUFFERS: dict[int, np.ndarray] = {}
+_LAUNCHERS: dict = {}   # (id of a packed buffer, serial) -> its BoundLaunch
 
 
 def packed_buffer(n: int) -> np.ndarray:
@@ -286,8 +289,11 @@ def run_packed(buf: np.ndarray, nx: int, ny: int) -> np.ndarray:
     if n:
         buf[:, C_NX] = nx
         buf[:, C_NY] = ny
-        kernel = _fastsim_serial if n * nx * ny < SERIAL_ELEMENTS else _fastsim_parallel
-        kernel(buf)
+        serial = n * nx * ny < SERIAL_ELEMENTS
+        launch = _LAUNCHERS.get((id(buf), serial))
+        if launch is None or launch.arrays[0] is not buf:
+            launch = _LAUNCHERS[id(buf), serial] = BoundLaunch(_fastsim_serial if serial else _fastsim_parallel, buf)
+        launch()
     return buf[:, C_TOTALS:]
 
 

@@ -14,7 +14,9 @@ Why one launch: a vehicle has a handful of bodies and tens of elements, so the w
 thousand flops and the cost is Python and launch overhead. A Taichi launch costs ≈ 16 µs
 plus ≈ 7 µs per ndarray argument on this machine, and a top-level parallel loop adds the
 thread pool's wake-up (≈ 70 µs). So the kernel takes **one** float64 buffer and runs serially
-on the calling thread (its only top-level loop has one iteration and is serialised).
+on the calling thread (its only top-level loop has one iteration and is serialised). The
+buffer is fixed, so the wrapper relaunches it through :class:`railti.kernels.BoundLaunch`
+(≈ 1 µs of Python instead of ≈ 20 µs per launch).
 
 Buffer layout (float64, 1-D): a header of :data:`HEADER` slots (counts, offsets of the
 sections, scalars; the names ``H_*`` below), then the sections
@@ -44,7 +46,7 @@ of a rotational bushing's B relative to its A) reaches ±90°: the caller raises
 
 import numpy as np  # no "from __future__ import annotations": Taichi reads the annotations
 
-from railti.kernels import runtime
+from railti.kernels import BoundLaunch, runtime
 
 ti = runtime()
 
@@ -446,6 +448,7 @@ class VehicleRhs:
         self._contact = [buf[c + 6 * nw * k:c + 6 * nw * (k + 1)].reshape(nw, 2, 3) for k in range(3)]
         self._out = buf[offsets["out"]:offsets["out"] + self.size]
         self._last_frames = None
+        self._launch = BoundLaunch(_vehicle_rhs, buf)
 
     def __call__(self, y, frames, contact=None, extra_torque: float = 0.0) -> np.ndarray:
         """ẏ (size,) for the state y (size,), the frames (an object with the arrays origin,
@@ -465,7 +468,7 @@ class VehicleRhs:
         else:
             buf[H_HAS_CONTACT] = 0.0
         buf[H_EXTRA_TORQUE] = extra_torque
-        _vehicle_rhs(buf)
+        self._launch()
         if buf[H_ERROR] != 0.0:
             raise ArithmeticError("roll angle reached ±90°, where Cardan angles z-x-y are singular")
         return self._out.copy()
