@@ -128,7 +128,8 @@ def test_hertz_fastsim_vertical_balance_and_normal_force(track, k):
 @pytest.mark.parametrize("k", range(21))
 def test_exact_solver_vs_contact(track, k):
     # NORM on the h_r gap grid and TANG (steady rolling, uniform spin as in CONTACT's planar
-    # contact) at 0.2 mm elements against CONTACT (same element size), the issue's tolerances:
+    # contact, with its dq/6 offset of the spin term) at 0.2 mm elements against CONTACT (same
+    # element size), the issue's tolerances:
     # FN within 1 %, FX and FS within 3 % of max(|F|, 0.05 mu FN), PMAX within 3 %, NCON 5 %.
     res = _solve(track, k, ContactSettings(normal="exact", tangential="exact"))
     (p,) = res.patches
@@ -151,15 +152,13 @@ def test_exact_solver_vs_contact(track, k):
     assert res.force_track[2] == pytest.approx(CASES[k]["vertical_force"], rel=1e-4)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "centred wheelset, spin only: FS 242.6 N against CONTACT's 253.6 (4.3 %, the issue allows "
-    "3 %) while the reference point, contact angle (0.1 mrad), spin (0.4 %), FN, PMAX, NCON, "
-    "NADH (945/943) and MN (0.3 %) agree; FS converges to 244 N on finer grids (0.15 mm: "
-    "244.5, 0.1 mm: 243.8), so a model difference in a spin-dominated, 17 mm wide patch, not "
-    "discretisation or geometry (FS ∝ spin here: the earlier 2.1 mrad contact-angle error had "
-    "hidden it)"))
 def test_exact_spin_only_lateral_force(track):
-    # Manchester position 0 with NORM + TANG at 0.2 mm, as test_exact_solver_vs_contact.
+    # Manchester position 0 with NORM + TANG at 0.2 mm, as test_exact_solver_vs_contact,
+    # the issue's 3 % of max(|F|, 0.05 mu FN). Centred wheelset: spin only, a 17 mm wide
+    # patch in partial slip, FS ∝ spin. CONTACT takes the spin's lateral rigid slip at
+    # x + dq/6 (wheelset_forces.steady_creepage); without that offset FS is 242.6 N against
+    # CONTACT's 253.6 (4.3 %), with it 249.9 N (1.5 %; 0.15 mm: 250.0, 0.1 mm: 247.4 — the
+    # offset is O(dq)). At positions 1-20 (mostly in slip) it moves FS by <= 1.8 N.
     res = _solve(track, 0, ContactSettings(normal="exact", tangential="exact"))
     (p,) = res.patches
     ref = CASES[0]["ref"]
