@@ -156,7 +156,7 @@ def test_exact_spin_only_lateral_force(track):
     # Manchester position 0 with NORM + TANG at 0.2 mm, as test_exact_solver_vs_contact,
     # the 3 % of max(|F|, 0.05 mu FN). Centred wheelset: spin only, a 17 mm wide
     # patch in partial slip, FS ∝ spin. CONTACT takes the spin's lateral rigid slip at
-    # x + dq/6 (wheelset_forces.steady_creepage); without that offset FS is 242.6 N against
+    # x + dq/6 (tang.SPIN_OFFSET); without that offset FS is 242.6 N against
     # CONTACT's 253.6 (4.3 %), with it 249.9 N (1.5 %; 0.15 mm: 250.0, 0.1 mm: 247.4 — the
     # offset is O(dq)). At positions 1-20 (mostly in slip) it moves FS by <= 1.8 N.
     res = _solve(track, 0, ContactSettings(normal="exact", tangential="exact"))

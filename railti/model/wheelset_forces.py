@@ -1,9 +1,9 @@
 """Contact forces of a wheelset on track (paper §5, §5.3): per wheel, the patches found by
 :mod:`railti.model.wheel_rail`, their normal problem (Hertz or NORM on the gap grid of
 :mod:`railti.kernels.gap`), their tangential problem (FASTSIM, or TANG with the reference
-point's spin or the rigid spin varying over the patch; TANG gets CONTACT's dq/6 offset of the
-spin term, :func:`steady_creepage`), and the total force of the rail on the wheel in the track
-frame.
+point's spin or the rigid spin varying over the patch; TANG applies CONTACT's dq/6 offset of
+the spin term, :data:`railti.model.contact.tang.SPIN_OFFSET`), and the total force of the rail
+on the wheel in the track frame.
 
 With a prescribed vertical force the vertical position of each wheel is found for its own
 load with the roll angle as given (as CONTACT does for the Manchester benchmark): the
@@ -395,25 +395,6 @@ def checked_gap(h: np.ndarray, iterations: np.ndarray, grid: Grid, where: str) -
     return hk
 
 
-#: CONTACT's steady-rolling rigid slip takes the spin's lateral term at x + dq/6 (the "offset
-#: 1/6 dq used in rolling problems": kin%facphi = 1/6 in m_hierarch_data.f90 kincns_init, used
-#: in m_sdis.f90 set_tang_rhs: hs1%vy = cphi (x − spinxo + cos(chi) dq facphi)); railti's TANG
-#: evaluates φ x at the element centres, so the wheelset path adds the difference as a lateral
-#: creepage. (CONTACT's wheel–rail module, planar contact D = 2, keeps the creepages of the
-#: reference point over the patch: m_wr_rigslip.f90 wr_rigid_slip → wr_creep_cref.)
-SPIN_OFFSET = 1.0 / 6.0
-
-
-def steady_creepage(creepage, dq: float) -> tuple[float, float, float]:
-    """The creepages (ξ, η, φ) [-, -, 1/m] of a patch as TANG's steady rolling gets them on a
-    grid rolled by ``dq`` [m] per step: η + φ·dq/6 (:data:`SPIN_OFFSET`), so that the rigid
-    slip η + φ (x + dq/6) is CONTACT's. The offset vanishes as dq → 0 (a discretisation
-    convention, O(dq)); it matters where the spin dominates: on the centred Manchester
-    wheelset (spin only, 17 mm wide patch) it is 3 % of FS at 0.2 mm. With a spin field
-    (``spin = "local"``) the offset uses the reference point's φ."""
-    xi, eta, phi = (float(c) for c in creepage)
-    return xi, eta + phi * dq * SPIN_OFFSET, phi
-
 
 def _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads=None,
            store: dict | None = None) -> None:
@@ -533,12 +514,12 @@ def _tangential(track, job, grid_h_n, sol, material, settings, warm):
         # "local": rigid spin per element from the local rail normal (Eq. 24, 27);
         # "uniform": the spin of the reference point over the patch, as CONTACT does (its
         # planar contact, D = 2: creepages at the reference point, m_wr_rigslip.f90
-        # wr_creep_cref), with CONTACT's dq/6 offset of the spin term (steady_creepage)
+        # wr_creep_cref); TANG adds CONTACT's dq/6 offset of the spin term (tang.SPIN_OFFSET)
         spin = None
         if settings.spin == "local":
             _velocity, omega = wheelset_velocities(track, pose, motion)
             spin = (normals @ omega) / p.speed
-        ts = tang.solve_steady(sol, material, settings.mu, steady_creepage(p.creepage, grid.dx),
+        ts = tang.solve_steady(sol, material, settings.mu, p.creepage,
                                speed=p.speed, spin_field=spin, initial=warm)
         p.fx, p.fs, p.mn, p.n_adhesion = ts.fx, ts.fy, ts.mz, ts.n_adhesion
         p.maps.update(px=ts.px, py=ts.py)

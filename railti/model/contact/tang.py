@@ -12,7 +12,8 @@ position the material occupied then (x + dq, dq = V dt the rolling distance per 
 problems share this form:
 
 * shift (Cattaneo, transient without rolling): W = rigid shift, B = A, previous traction given;
-* steady rolling: W = (ξ − φ y, η + φ x)·dq, p_t(t − dt) = p_t(t), so the operator is A − B;
+* steady rolling: W = (ξ − φ y, η + φ (x + dq/6))·dq (CONTACT's offset of the spin term,
+  :data:`SPIN_OFFSET`, also in transient rolling), p_t(t − dt) = p_t(t), so the operator is A − B;
   with dq = dx (CONTACT's "DQ = DX" of its steady Gauss–Seidel solver) this is the backward
   difference of the traction along x;
 * transient rolling: one step of size dq from a previous state.
@@ -235,13 +236,21 @@ def _centre(kxx, kyy, grid: Grid) -> tuple[float, float]:
     return float(kxx[grid.nx - 1, grid.ny - 1]), float(kyy[grid.nx - 1, grid.ny - 1])
 
 
-def _rigid_slip(grid: Grid, creepage, spin_field=None) -> np.ndarray:
-    """(ξ − φ y, η + φ x) per element [-], stacked (2, nx, ny); spin_field (nx, ny) [1/m]
-    overrides a uniform φ."""
+#: CONTACT's offset of the spin term in rolling problems, in units of the rolling step dq:
+#: the lateral rigid slip is η + φ (x + dq/6) (m_sdis.f90 set_tang_rhs: hs1%vy =
+#: cphi (x − spinxo + cos(chi) dq facphi) + ceta, facphi = 1/6, "offset 1/6 dq used in rolling
+#: problems", kincns_init). O(dq): it vanishes as the grid is refined, and matters where the
+#: spin dominates (the centred Manchester wheelset, spin only: 3 % of FS at dq = 0.2 mm).
+SPIN_OFFSET = 1.0 / 6.0
+
+
+def _rigid_slip(grid: Grid, creepage, spin_field=None, dq: float = 0.0) -> np.ndarray:
+    """(ξ − φ y, η + φ (x + dq·SPIN_OFFSET)) per element [-], stacked (2, nx, ny); dq the
+    rolling step [m] (0: no offset); spin_field (nx, ny) [1/m] overrides a uniform φ."""
     xi, eta, phi = creepage
     X, Y = grid.mesh()
     phi_f = phi if spin_field is None else grid.check_field("spin_field", spin_field)
-    return np.stack([xi - phi_f * Y, eta + phi_f * X])
+    return np.stack([xi - phi_f * Y, eta + phi_f * (X + dq * SPIN_OFFSET)])
 
 
 def _check_creepage(creepage):
@@ -280,7 +289,7 @@ def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage
         raise InputError(f"TANG: dq and speed must be > 0, got dq={dq!r}, speed={speed!r}")
     window = _Window.around(grid, normal.contact)
     apply, from_normal, diag, precond = _steady_operator(_origin(window.grid), material, dq)
-    W = window.cut(_rigid_slip(grid, creepage, spin_field)) * dq \
+    W = window.cut(_rigid_slip(grid, creepage, spin_field, dq)) * dq \
         + from_normal(window.cut(normal.pressure))
     out = _solve(normal, window, friction, apply, W, diag, precond, initial, tol)
     return _result(normal, *out, speed=speed, dq=dq, creepage=creepage)
@@ -346,7 +355,7 @@ def solve_transient(normal: NormalSolution, material: ContactMaterial, mu, creep
     window = _window_with(normal, previous)
     A = halfspace(window.grid, material)
     B = halfspace(window.grid, material, (dq, 0.0))
-    W = window.cut(_rigid_slip(grid, creepage, spin_field)) * dq
+    W = window.cut(_rigid_slip(grid, creepage, spin_field, dq)) * dq
     if previous is not None:
         W = W - B.tangential_stacked(window.cut(np.stack([previous.px, previous.py])))
     if material.K != 0.0:  # pressure (unchanged over the step) acting on the tangential slip
