@@ -357,3 +357,34 @@ def test_vectorised_evaluation_matches_a_patch_by_patch_reference(setup):
             np.testing.assert_allclose(forces.point[i, c], point, rtol=0, atol=1e-12)
             np.testing.assert_allclose(forces.creepage[i, c], creep, rtol=0, atol=1e-12)
     assert two >= 1 and lifted >= 2        # the cases the test is about occurred
+
+
+def test_per_wheel_kernel_equals_numpy_formulation(setup):
+    # The per-wheel sums run as one Taichi launch (railti.kernels.wheel_sums); its oracle is
+    # the NumPy formulation _per_wheel_reference, the same formulas term by term. Random patch
+    # rows for 6 wheelsets with both patches loaded, one loaded (either), and both lifted
+    # (the dominant patch then by approach, the point that of the dominant patch). Same
+    # operations in the same order: equal to 1e-14 of each quantity's scale (rounding only).
+    table, _track, material = setup
+    rng = np.random.default_rng(9)
+    nw = 6
+    pk = rng.normal(size=(nw, 2, 2, 14))
+    pk[..., 13] = rng.uniform(1e3, 1e5, (nw, 2, 2))
+    approach = rng.uniform(1e-6, 1e-4, (nw, 2, 2))
+    approach[1, :, 0] *= -1.0                 # patch 1 alone
+    approach[2, :, 1] *= -1.0                 # patch 0 alone
+    approach[3] *= -1.0                       # both wheels lifted off
+    in_contact = approach > 0.0
+    pk[..., 13] *= in_contact
+    gamma = rng.uniform(0.0, 1.2, (nw, 2, 2))
+    s = np.array([1.0, -1.0])[None, :, None]
+    trig = np.stack([-s * np.sin(gamma), np.cos(gamma), s * np.sin(gamma)], axis=-1)
+    contact = TabulatedContact(table, material)
+    got, pick = contact._per_wheel(pk, approach, in_contact, trig)
+    ref, ref_pick = TabulatedContact._per_wheel_reference(pk, pk[..., 13], approach, in_contact, trig)
+    for name in ("force", "moment", "point", "normal", "creepage"):
+        a, b = getattr(got, name), getattr(ref, name)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-14 * np.abs(b).max(), err_msg=name)
+    np.testing.assert_array_equal(got.in_contact, ref.in_contact)
+    np.testing.assert_array_equal(pick, ref_pick)
+    assert not np.all(got.in_contact) and np.any(pick[..., 2] == pk[:, :, 1, 2])   # both branches ran

@@ -455,6 +455,7 @@ class TabulatedContact:
         self._last: ContactDetail | None = None
         self._pending: tuple | None = None
         self._index = None
+        self._sums = None       # railti.kernels.wheel_sums.WheelSums, built on first use
 
     @property
     def last(self) -> ContactDetail | None:
@@ -550,7 +551,7 @@ class TabulatedContact:
             flat[on, 7:10] = self._tangential(rows[:, 0], rows[:, 1], rows[:, 13], rows[:, 4:7], V)
         t3 = time.perf_counter()
 
-        forces, pick = self._per_wheel(pk, normal, approach, in_contact, trig)
+        forces, pick = self._per_wheel(pk, approach, in_contact, trig)
         self._pending = (forces, pick, pk, normal, approach, in_contact, depth, gamma, yc == shift)
         self._last = None
         tm = self.times
@@ -574,12 +575,30 @@ class TabulatedContact:
             out = out + self.wheel_irregularity(alpha, wheelset, side)
         return out
 
+    def _per_wheel(self, pk, approach, in_contact, trig) -> tuple[ContactForces, np.ndarray]:
+        """:meth:`_per_wheel_reference` in one Taichi launch
+        (:mod:`railti.kernels.wheel_sums`, ≈ 5 µs against ≈ 40 µs; the same formulas, the
+        tests compare the two). The arrays returned are views of one fresh copy per call."""
+        nw = pk.shape[0]
+        if self._sums is None or self._sums.pk.shape[0] != nw or N_PATCHES != 2:
+            if N_PATCHES != 2:
+                return self._per_wheel_reference(pk, pk[..., 13], approach, in_contact, trig)
+            from railti.kernels.wheel_sums import WheelSums
+
+            self._sums = WheelSums(nw)
+        out, pick = self._sums(pk, approach, trig)
+        out, pick = out.copy(), pick.copy()
+        return ContactForces(force=out[..., 0:3], moment=out[..., 3:6], point=out[..., 6:9], normal=out[..., 9],
+                             creepage=pick[..., 4:7], in_contact=in_contact[..., 0] | in_contact[..., 1]), pick
+
     @staticmethod
-    def _per_wheel(pk, normal, approach, in_contact, trig) -> tuple[ContactForces, np.ndarray]:
+    def _per_wheel_reference(pk, normal, approach, in_contact, trig) -> tuple[ContactForces, np.ndarray]:
         """Sum the two patches of each wheel: ContactForces at the wheel's contact point (the
         patches' points weighted by their vertical loads N cos γ; the dominant patch's when
         lifted off), and the dominant patch's row of ``pk`` (nw, 2, 14) (largest normal force,
-        or largest approach when lifted off). ``trig`` (nw, 2, 2, 3): −s sin γ, cos γ, s sin γ."""
+        or largest approach when lifted off). ``trig`` (nw, 2, 2, 3): −s sin γ, cos γ, s sin γ.
+        ``normal`` (nw, 2, 2) the patches' normal forces (``pk[..., 13]``). The NumPy
+        formulation of :meth:`_per_wheel` (its tests' oracle)."""
         tang, point = pk[..., 7:10], pk[..., 10:13]
         key = np.where(in_contact, normal, approach - 1.0)
         second = key[..., 1] > key[..., 0]                   # patch 1 dominant
