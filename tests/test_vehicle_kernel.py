@@ -144,3 +144,24 @@ def test_kernel_rhs_rejects_a_singular_roll_like_the_reference():
     for rhs in (vehicle.derivative, vehicle.derivative_reference):
         with pytest.raises(InputError, match="roll angle reached"):
             rhs(0.0, y, None)
+
+
+def test_kernel_wheelset_kinematics_matches_numpy_reference():
+    # Vehicle.wheelset_kinematics (Taichi launch) against wheelset_kinematics_reference
+    # (NumPy) on random frames and states with spin angles to ±50 rad. Position, angles,
+    # rotation and ω come from the same NumPy cosines and products in the same order, so
+    # they must be equal to the bit (the coupled run on tangent track stays bit-identical to
+    # the NumPy formulation thanks to that); the frame terms Aᵀ v, Aᵀ ω_A and w × r are
+    # summed by the kernel (fused multiply-adds possible): RTOL of each array's scale.
+    rng = np.random.default_rng(13)
+    vehicle = every_element_vehicle("balance", None, RandomPath(seed=4))
+    for k in range(4):
+        y = random_state(vehicle, rng)
+        fast = vehicle.wheelset_kinematics(0.01 * k, y)
+        ref = vehicle.wheelset_kinematics_reference(0.01 * k, y)
+        for name in ("station", "position", "angles", "rotation", "velocity", "omega", "rolling_radius"):
+            np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), err_msg=name)
+        for name in ("velocity_abs", "frame_omega"):
+            b = getattr(ref, name)
+            np.testing.assert_allclose(getattr(fast, name), b, rtol=0.0, atol=RTOL * np.abs(b).max(), err_msg=name)
+        assert fast.time == ref.time and fast.speed == ref.speed

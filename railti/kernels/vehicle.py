@@ -38,7 +38,10 @@ sections, scalars; the names ``H_*`` below), then the sections
   (nw×2×3 each, in the wheelsets' track frames);
 * scratch: poses of the 2n extended points (position, rotation, velocity, angular velocity:
   18 per point) and their force and moment sums (6 per point);
-* output: ẏ (the state's size).
+* output: ẏ (the state's size);
+* output of the second kernel, :func:`_wheelset_kinematics` (same buffer, same inputs but
+  the contact): :data:`KIN_STRIDE` values per wheelset (see
+  :meth:`VehicleRhs.wheelset_kinematics`), then its input cos, sin of (φ, θ, ψ) (6 per wheelset).
 
 The flag ``H_ERROR`` is set to 1 when a Cardan roll angle (of a body relative to its frame or
 of a rotational bushing's B relative to its A) reaches ±90°: the caller raises then.
@@ -54,14 +57,15 @@ ti = runtime()
 (H_N, H_NB, H_ND, H_NW, H_NZ, H_SIZE, H_BODY, H_BUSH, H_DAMP, H_WS, H_Y, H_FRAMES, H_CONTACT,
  H_POSE, H_FM, H_OUT, H_HAS_CONTACT, H_EXTRA_TORQUE, H_ERROR, H_CAR, H_SPEED, H_GRAVITY,
  H_RES_KIND, H_RES_DENSITY, H_RES_CD, H_RES_AREA, H_DAVIS_A, H_DAVIS_B, H_DAVIS_C, H_TRACTION,
- H_HOLD_K, H_HOLD_D) = range(32)
-HEADER = 32
+ H_HOLD_K, H_HOLD_D, H_KIN) = range(33)
+HEADER = 33
 
 BODY_STRIDE = 19
 BUSH_STRIDE = 36
 DAMP_STRIDE = 12
 WS_STRIDE = 4
 POSE_STRIDE = 18
+KIN_STRIDE = 27   # per wheelset: position, angles, rotation (9), velocity, velocity_abs, omega, frame_omega
 
 RESISTANCE_KINDS = {None: 0, "quadratic": 1, "davis": 2}
 TRACTION_CODES = {None: 0, "balance": 1, "hold": 2, "given": 3}
@@ -369,6 +373,40 @@ def _vehicle_rhs(buf: ti.types.ndarray(dtype=ti.f64, ndim=1)):
         _newton_euler(buf)
 
 
+@ti.kernel
+def _wheelset_kinematics(buf: ti.types.ndarray(dtype=ti.f64, ndim=1)):
+    """The wheelsets' kinematics in their track frames (VehicleRhs.wheelset_kinematics):
+    rotation R = R_zxy(angles) from the cosines and sines the caller wrote after the output
+    (NumPy's: the spin angle grows to hundreds of radians, where ti.cos and np.cos may
+    differ in the last bit, and the run would then drift from the NumPy formulation), frame angular velocity w = Aᵀ ω_A, absolute velocity
+    Aᵀ v_A + w × r + ṙ, absolute angular velocity R u_ω."""
+    ti.loop_config(serialize=True)
+    for _ in range(1):
+        n, nw = _i(buf, H_N), _i(buf, H_NW)
+        y, fr, ws, kin = _i(buf, H_Y), _i(buf, H_FRAMES), _i(buf, H_WS), _i(buf, H_KIN)
+        for k in range(nw):
+            i = _i(buf, ws + WS_STRIDE * k)
+            q, u = y + 6 * i, y + 6 * n + 6 * i
+            At = _mat(buf, fr + 3 * n + 9 * i).transpose()
+            ang = _vec(buf, q + 3)
+            cs = kin + KIN_STRIDE * nw + 6 * k           # cos, sin of (φ, θ, ψ), given
+            cf, ct, cp = buf[cs], buf[cs + 1], buf[cs + 2]
+            sf, st, sp = buf[cs + 3], buf[cs + 4], buf[cs + 5]
+            R = ti.Matrix([[cp * ct - sp * sf * st, -sp * cf, cp * st + sp * sf * ct],
+                           [sp * ct + cp * sf * st, cp * cf, sp * st - cp * sf * ct],
+                           [-cf * st, sf, cf * ct]], dt=ti.f64)
+            w_frame = At @ _vec(buf, fr + 18 * n + 3 * i)
+            r, rd = _vec(buf, q), _vec(buf, u)
+            o = kin + KIN_STRIDE * k
+            _put_vec(buf, o, r)
+            _put_vec(buf, o + 3, ang)
+            _put_mat(buf, o + 6, R)
+            _put_vec(buf, o + 15, rd)
+            _put_vec(buf, o + 18, At @ _vec(buf, fr + 12 * n + 3 * i) + w_frame.cross(r) + rd)
+            _put_vec(buf, o + 21, R @ _vec(buf, u + 3))
+            _put_vec(buf, o + 24, w_frame)
+
+
 # -- the wrapper --------------------------------------------------------------------------------
 class VehicleRhs:
     """The packed vehicle and its one-launch right-hand side (see the module docstring).
@@ -395,7 +433,7 @@ class VehicleRhs:
         sections = [("body", BODY_STRIDE * n), ("bush", BUSH_STRIDE * nb), ("table", n_table),
                     ("damp", DAMP_STRIDE * nd), ("ws", WS_STRIDE * nw), ("y", self.size),
                     ("frames", 24 * n), ("contact", 18 * nw), ("pose", POSE_STRIDE * 2 * n),
-                    ("fm", 12 * n), ("out", self.size)]
+                    ("fm", 12 * n), ("out", self.size), ("kin", (KIN_STRIDE + 6) * nw)]
         offsets, total = {}, HEADER
         for name, length in sections:
             offsets[name], total = total, total + length
@@ -405,7 +443,7 @@ class VehicleRhs:
                 H_BODY: offsets["body"], H_BUSH: offsets["bush"], H_DAMP: offsets["damp"],
                 H_WS: offsets["ws"], H_Y: offsets["y"], H_FRAMES: offsets["frames"],
                 H_CONTACT: offsets["contact"], H_POSE: offsets["pose"], H_FM: offsets["fm"],
-                H_OUT: offsets["out"], H_CAR: car_body, H_SPEED: speed, H_GRAVITY: gravity,
+                H_OUT: offsets["out"], H_KIN: offsets["kin"], H_CAR: car_body, H_SPEED: speed, H_GRAVITY: gravity,
                 H_TRACTION: TRACTION_CODES[traction], H_HOLD_K: hold[0], H_HOLD_D: hold[1]}
         if resistance is not None:
             kind, density, cd, area, davis = resistance
@@ -447,8 +485,13 @@ class VehicleRhs:
         c = offsets["contact"]
         self._contact = [buf[c + 6 * nw * k:c + 6 * nw * (k + 1)].reshape(nw, 2, 3) for k in range(3)]
         self._out = buf[offsets["out"]:offsets["out"] + self.size]
+        self._kin = buf[offsets["kin"]:offsets["kin"] + KIN_STRIDE * nw].reshape(nw, KIN_STRIDE)
+        trig = offsets["kin"] + KIN_STRIDE * nw
+        self._kin_trig = buf[trig:trig + 6 * nw].reshape(nw, 6)
+        self._wheelsets = np.asarray(wheelsets, dtype=int).reshape(-1)
         self._last_frames = None
         self._launch = BoundLaunch(_vehicle_rhs, buf)
+        self._launch_kinematics = BoundLaunch(_wheelset_kinematics, buf)
 
     def __call__(self, y, frames, contact=None, extra_torque: float = 0.0) -> np.ndarray:
         """ẏ (size,) for the state y (size,), the frames (an object with the arrays origin,
@@ -456,11 +499,7 @@ class VehicleRhs:
         calls: the same object is not copied in again) and the wheel–rail (force, moment,
         point) or None. Raises ArithmeticError when a Cardan roll angle reaches ±90°."""
         buf = self.buffer
-        self._y[:] = y
-        if frames is not self._last_frames:        # the same frames object: already in place
-            for view, name in zip(self._frames, FRAME_FIELDS):
-                view[...] = getattr(frames, name)
-            self._last_frames = frames
+        self._inputs(y, frames)
         if contact is not None and self.nw:
             for view, value in zip(self._contact, contact):
                 view[...] = value
@@ -472,3 +511,23 @@ class VehicleRhs:
         if buf[H_ERROR] != 0.0:
             raise ArithmeticError("roll angle reached ±90°, where Cardan angles z-x-y are singular")
         return self._out.copy()
+
+    def _inputs(self, y, frames) -> None:
+        self._y[:] = y
+        if frames is not self._last_frames:        # the same frames object: already in place
+            for view, name in zip(self._frames, FRAME_FIELDS):
+                view[...] = getattr(frames, name)
+            self._last_frames = frames
+
+    def wheelset_kinematics(self, y, frames) -> np.ndarray:
+        """(nw, KIN_STRIDE) per wheelset, in its track frame: position (0:3) [m], angles
+        (3:6) [rad], rotation relative to the frame (6:15, row-major), velocity relative to the
+        frame (15:18) and absolute (18:21) [m/s], absolute angular velocity (21:24) and the
+        frame's (24:27) [rad/s] (:meth:`railti.model.vehicle.Vehicle.wheelset_kinematics`),
+        for the state y and the frames (as in :meth:`__call__`). A fresh array."""
+        self._inputs(y, frames)
+        angles = self._y[:6 * self.n].reshape(self.n, 6)[self._wheelsets, 3:]
+        np.cos(angles, out=self._kin_trig[:, 0:3])
+        np.sin(angles, out=self._kin_trig[:, 3:6])
+        self._launch_kinematics()
+        return self._kin.copy()

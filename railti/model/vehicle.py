@@ -270,6 +270,27 @@ class Vehicle:
 
     # -- kinematics and dynamics -------------------------------------------------------------
     def wheelset_kinematics(self, t: float, y: np.ndarray, frames: FrameState | None = None) -> WheelsetKinematics:
+        """The wheelsets' :class:`WheelsetKinematics` at time t for the state y (``frames``
+        those of t if at hand). One Taichi launch (:meth:`railti.kernels.vehicle.VehicleRhs.
+        wheelset_kinematics`, ≈ 10 µs against ≈ 30 µs); the same formulas as
+        :meth:`wheelset_kinematics_reference`, which the tests compare it with."""
+        frames = self.frames(t) if frames is None else frames
+        nw = self.wheelsets.size
+        if not nw:
+            return self.wheelset_kinematics_reference(t, y, frames)
+        k = self._fast_rhs().wheelset_kinematics(y, frames)
+        R = k[:, 6:15].reshape(nw, 3, 3).copy()
+        # ω = R u_ω in NumPy: the kernel's sum of products may round differently (fused
+        # multiply-adds), and the run is sensitive to the last bit (see the tests)
+        omega = to_global(R, self.split(y)[1][self.wheelsets][:, 3:])
+        return WheelsetKinematics(time=t, speed=self.speed, station=self.stations(t)[self.wheelsets],
+                                  position=k[:, 0:3], angles=k[:, 3:6], rotation=R,
+                                  velocity=k[:, 15:18], velocity_abs=k[:, 18:21], omega=omega,
+                                  frame_omega=k[:, 24:27], rolling_radius=self.rolling_radius)
+
+    def wheelset_kinematics_reference(self, t: float, y: np.ndarray,
+                                      frames: FrameState | None = None) -> WheelsetKinematics:
+        """:meth:`wheelset_kinematics` in plain NumPy (the tests' oracle)."""
         q, u, _ = self.split(y)
         frames = self.frames(t) if frames is None else frames
         w = self.wheelsets
