@@ -10,8 +10,10 @@ State vector (first order, what the integrator advances)::
 
 with q, u per body as in :mod:`railti.model.rigid_body`. :meth:`Vehicle.derivative` is
 ``f(t, y, contact_forces) -> ẏ``; the accelerations u̇ are its middle block. It runs as one
-Taichi launch (:mod:`railti.kernels.vehicle`, ≈ 20 µs for the coach against ≈ 230 µs for the
-NumPy formulation :meth:`Vehicle.derivative_reference`, which the tests compare it with).
+Taichi launch (:mod:`railti.kernels.vehicle`, ≈ 10 µs for the coach with the bound launch of
+:class:`railti.kernels.BoundLaunch`, against ≈ 230 µs for the NumPy formulation
+:meth:`Vehicle.derivative_reference`, which the tests compare it with); so does
+:meth:`Vehicle.wheelset_kinematics`.
 
 Interfaces to the other parts of the coupled simulation:
 
