@@ -425,11 +425,15 @@ def test_cant_from_height_and_solver_bounds(track):
                     vertical_force=1e4, cant=0.5)
 
 
-def test_scalar_locus_point_equals_the_array_locus(track):
+def test_scalar_locus_point_equals_the_array_locus(track, monkeypatch):
     # wheel_rail._locus_point (Python floats, used for reference points) against
     # contact_locus (arrays) on a yawed, rolled flange-to-tread sweep: same Newton fixed
     # point, so θ to 1e-12 rad and the point to 1e-12 m; off-rail slices NaN in both.
+    # The array path runs to the end (it would hand its last slices to _locus_point).
+    from railti.model import wheel_rail
     from railti.model.wheel_rail import _locus_point, contact_locus
+
+    monkeypatch.setattr(wheel_rail, "_SCALAR_TAIL", 0)
 
     pose = Pose(0.006, 0.0, 0.002, 0.015)
     y = np.linspace(-0.06, 0.06, 97)

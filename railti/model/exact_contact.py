@@ -440,10 +440,8 @@ def _tangential(track, job: WheelJob, p: Patch, st: PatchState, material, settin
                           iterations=exc.iterations) from exc
     st.tangential = sol
     st.point = np.asarray(p.point, dtype=float).copy()
-    c, s = math.cos(p.contact_angle), math.sin(p.contact_angle)
-    n = np.array([0.0, -s, c])
     st.force = np.array([sol.fx, sol.fy, normal.normal_force]) @ frame
-    st.moment = sol.mz * n
+    st.moment = sol.mz * frame[2]          # about the contact normal
 
 
 def _previous_traction(st: PatchState):

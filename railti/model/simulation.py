@@ -69,13 +69,12 @@ from railti.model.integrators import check_step
 from railti.model.materials import ContactMaterial, Material
 from railti.model.reference_frame import CircularPath, GeometryPath
 from railti.model.surfaces import Corrugation, RailSurface
-from railti.model.track_contact import RailInputs, TabulatedContact, build_table
+from railti.model.track_contact import SIDES, RailInputs, TabulatedContact, build_table
 from railti.model.vehicle import ContactForces, WheelsetKinematics
 
 RAIL_HEAD_HEIGHT = 0.091   # m, UIC60: rail top above the neutral axis (roll axis of the beam)
 NADAL_FLANGE_ANGLE = math.radians(70.0)
 RAILS = {"right": 0, "left": 1}
-_RAIL_SIDE = np.array([1.0, -1.0])      # wheel 0 (left) on the rail at +y
 DYNAMIC_LOAD_FACTOR = 2.0    # the coupling limit is checked for wheel loads up to 2× those of y0
 IRREGULARITY_SPACING = 0.01  # m: linear interpolation of a 1 m wavelength errs by 5e-4 of its amplitude
 
@@ -256,7 +255,7 @@ class RailState:
         zero = np.zeros((nw, 2))
         dy = dz = vy = vz = zero
         if self.irregular:
-            u = np.minimum(np.maximum((kin.station + kin.position[:, 0]) / self._spacing, 0.0), self._last_u)
+            u = np.minimum(np.maximum(self.lam(kin) / self._spacing, 0.0), self._last_u)
             k = u.astype(int)
             w = (u - k)[:, None]
             pair = self._pairs.take(k, axis=0)                        # (nw, 2, 8) at nodes k and k + 1
@@ -380,7 +379,7 @@ class Simulation:
         wheel, the force (3,) [N] and λ, moment_x [m], [N m] as Python floats."""
         loads = [[] for _ in self.tracks]
         f = -forces.force                                        # (nw, 2, 3) on the rails
-        axis_y = _RAIL_SIDE * self.wheel_track.rail_origin      # each rail's roll axis [m]
+        axis_y = SIDES * self.wheel_track.rail_origin      # each rail's roll axis [m]
         if self.rails.disp is not None:
             axis_y = axis_y + self.rails.disp[..., 1]
         moment = ((forces.point[..., 1] - axis_y) * f[..., 2] - RAIL_HEAD_HEIGHT * f[..., 1]).tolist()

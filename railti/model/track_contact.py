@@ -156,18 +156,6 @@ class ContactTable:
         """(n, 2) column ``name`` of each wheel's first-contact patch."""
         return self.wheel[:, :, _C[name]]
 
-    def patch_column(self, name: str) -> np.ndarray:
-        """(n, 2, N_PATCHES) column ``name`` of every patch slot."""
-        return self.patches[..., _C[name]]
-
-    def lookup(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Linear interpolation at shifts y (nw, 2) (each wheel its own): (roll (nw, 2),
-        vertical (nw, 2), patch columns (nw, 2, N_PATCHES, m), inside (nw, 2) bool: y within
-        the table; outside, the end values)."""
-        vals, yc = self._interpolate(y)
-        return (vals[..., 0], vals[..., 1], vals[..., 2:-1].reshape(y.shape + (self.patches.shape[2], len(_COLS))),
-                yc == y)
-
     def _interpolate(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(rows (nw, 2, 3 + P m): roll, vertical, the patch columns flat and a last column
         to ignore, interpolated at y (nw, 2) clamped to the table; the clamped y (nw, 2))."""
@@ -580,9 +568,9 @@ class TabulatedContact:
         (:mod:`railti.kernels.wheel_sums`, ≈ 5 µs against ≈ 40 µs; the same formulas, the
         tests compare the two). The arrays returned are views of one fresh copy per call."""
         nw = pk.shape[0]
-        if self._sums is None or self._sums.pk.shape[0] != nw or N_PATCHES != 2:
-            if N_PATCHES != 2:
-                return self._per_wheel_reference(pk, pk[..., 13], approach, in_contact, trig)
+        if N_PATCHES != 2:          # the kernel sums two patch slots per wheel
+            return self._per_wheel_reference(pk, pk[..., 13], approach, in_contact, trig)
+        if self._sums is None or self._sums.pk.shape[0] != nw:
             from railti.kernels.wheel_sums import WheelSums
 
             self._sums = WheelSums(nw)

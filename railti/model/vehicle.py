@@ -281,7 +281,7 @@ class Vehicle:
         if not nw:
             return self.wheelset_kinematics_reference(t, y, frames)
         k = self._fast_rhs().wheelset_kinematics(y, frames)
-        R = k[:, 6:15].reshape(nw, 3, 3).copy()
+        R = k[:, 6:15].reshape(nw, 3, 3)
         # ω = R u_ω in NumPy: the kernel's sum of products may round differently (fused
         # multiply-adds), and the run is sensitive to the last bit (see the tests)
         omega = to_global(R, self.split(y)[1][self.wheelsets][:, 3:])

@@ -618,7 +618,7 @@ def patch_creepages(track: Track, pose: Pose, motion: Motion, patches: list[Patc
         points.append(C @ local + centre)
     points = np.array(points)
     frames = np.array([p.frame for p in patches])  # (n, 3 rows, 3)
-    creep, speed = rigid_creepage(points, np.array([0.0, pose.lateral, pose.vertical]),
+    creep, speed = rigid_creepage(points, centre,
                                   velocity, omega, frames[:, 0], frames[:, 1], frames[:, 2])
     for p, c, v in zip(patches, creep, speed):
         p.creepage, p.speed = c, float(v)

@@ -86,8 +86,6 @@ def _fill_rows(rows: np.ndarray, a, b, normal_force, creepage, mu, speed, G: flo
         raise InputError(f"FASTSIM traction_bound must be one of {BOUNDS}, got {bound!r}")
     if flexibility not in FLEXIBILITIES:
         raise InputError(f"FASTSIM flexibility must be one of {FLEXIBILITIES}, got {flexibility!r}")
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
     rows[:, 0], rows[:, 1], rows[:, 2] = a, b, normal_force
     rows[:, 3:6] = creepage
     rows[:, 6] = mu
