@@ -195,3 +195,19 @@ def test_column_warm_start_needs_one_evaluation_per_point(track):
     precise = rows.copy()
     precise[0, 22] = 1e-13
     np.testing.assert_allclose(h[0], ref.gap_from_rail(precise, tables)[0][0], atol=1e-11)
+
+
+def test_relaunch_equals_the_plain_kernel_call(track):
+    # The wrapper relaunches a captured launch context with each call's arrays (new outputs,
+    # other grid shapes, another task count): every call must give bit for bit what Taichi's
+    # plain call of the same compiled kernel gives on the same inputs (exact equality).
+    tables = _tables(track)
+    pose, (p,) = _loaded(track, -0.005, -0.012)
+    for n, tasks in ((24, 4), (7, 1), (31, 3)):
+        rows = kernel_row(track, pose, _rail_grid(p, n))[None]
+        fast = kgap.gap_from_rail(rows, tables)
+        plain = kgap._outputs(rows)
+        kgap._gap(kgap._FROM_RAIL, 0, tasks, rows, *tables, *plain)
+        for a, b in zip(fast, plain):
+            assert a.shape == b.shape and np.array_equal(a, b)
+    assert kgap._LAUNCH[kgap._FROM_RAIL].bound  # the captured path ran (Taichi 1.7.4 internals)

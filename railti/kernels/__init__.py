@@ -97,18 +97,71 @@ class BoundLaunch:
         self._fast = fast or (lambda: self.kernel(*self.arrays))
 
     def _capture(self):
-        from taichi.lang import impl
-
-        arrays = self.arrays
-        try:
-            primal = self.kernel._primal
-            t_kernel = primal.compiled_kernels[primal.ensure_compiled(*arrays)]
-            prog = impl.get_runtime().prog
-            compiled = prog.compile_kernel(prog.config(), prog.get_device_caps(), t_kernel)
-            ctx = t_kernel.make_launch_context()
-            for i, a in enumerate(arrays):
-                ctx.set_arg_external_array_with_shape((i,), int(a.ctypes.data), a.nbytes, a.shape, 0)
-            launch = prog.launch_kernel
-        except (AttributeError, KeyError, TypeError):
+        captured = _capture(self.kernel, self.arrays)
+        if captured is None:
             return None
+        compiled, ctx, launch = captured
+        for i, a in enumerate(self.arrays):
+            ctx.set_arg_external_array_with_shape((i,), int(a.ctypes.data), a.nbytes, a.shape, 0)
         return lambda: launch(compiled, ctx)
+
+
+def _capture(kernel, args):
+    """(compiled kernel, a launch context, the program's launch function) of ``kernel`` as
+    compiled for ``args`` (its full argument list, templates included; called once before, so
+    it is compiled), or None where this Taichi's internals differ (written against 1.7.4)."""
+    from taichi.lang import impl
+
+    try:
+        primal = kernel._primal
+        t_kernel = primal.compiled_kernels[primal.ensure_compiled(*args)]
+        prog = impl.get_runtime().prog
+        compiled = prog.compile_kernel(prog.config(), prog.get_device_caps(), t_kernel)
+        return compiled, t_kernel.make_launch_context(), prog.launch_kernel
+    except (AttributeError, KeyError, TypeError):
+        return None
+
+
+class Relaunch:
+    """A launcher of ``kernel(*templates, *args)`` whose ``args`` change from call to call:
+    C-contiguous NumPy arrays (``ti.types.ndarray``), ints (``ti.i32``) and floats; the
+    ``templates`` (the kernel's leading ``ti.template()`` arguments) are fixed.
+
+    Taichi's ``__call__`` costs ≈ 15 µs of Python per ndarray argument on this machine (0.22 ms
+    for the gap kernel's 15 arguments). The first call of each argument signature (dtypes,
+    dimensions, contiguity) goes through it (compiling, checking); later calls with that
+    signature set the arguments into a kept launch context (addresses and shapes, ≈ 1 µs
+    each) and launch. A non-contiguous array, or a Taichi whose internals differ, takes the
+    plain call. One thread, like all launches (module rules)."""
+
+    def __init__(self, kernel, *templates):
+        self.kernel, self.templates = kernel, templates
+        self._entries: dict = {}
+        self.bound = False      # True once a captured launch context has been used
+
+    def __call__(self, *args) -> None:
+        import numpy as np
+
+        signature = tuple((a.dtype.num, a.ndim) if isinstance(a, np.ndarray)
+                          and a.flags.c_contiguous else type(a) for a in args)
+        entry = self._entries.get(signature, False)
+        if entry is False:
+            self.kernel(*self.templates, *args)
+            # (a non-contiguous array appears as its type: such calls stay plain)
+            if np.ndarray not in signature:
+                self._entries[signature] = _capture(self.kernel, self.templates + args)
+            return
+        if entry is None:
+            self.kernel(*self.templates, *args)
+            return
+        compiled, ctx, launch = entry
+        for i, a in enumerate(args):
+            if isinstance(a, np.ndarray):
+                ctx.set_arg_external_array_with_shape((i,), a.__array_interface__["data"][0],
+                                                      a.nbytes, a.shape, 0)
+            elif isinstance(a, (int, np.integer)):
+                ctx.set_arg_int((i,), int(a))
+            else:
+                ctx.set_arg_float((i,), float(a))
+        launch(compiled, ctx)
+        self.bound = True

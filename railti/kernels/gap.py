@@ -37,7 +37,7 @@ rotations instead of trigonometric calls.
 
 import numpy as np
 
-from railti.kernels import runtime
+from railti.kernels import Relaunch, runtime, thread_count
 
 ti = runtime()
 
@@ -45,6 +45,11 @@ N_PARAMS = 27
 _TWO_PI = 2.0 * np.pi
 _MAX_STEP = 2e-3         # m, Newton step limit along the normal and the profile
 _MAX_STEP_ALPHA = 1e-2   # rad, Newton step limit round the wheel (4.6 mm at r = 0.46 m)
+# Taichi 1.7.4's CPU range-for hands out blocks of 512 iterations to its threads (measured: a
+# loop of <= 512 iterations runs on one thread whatever block_dim says), so the kernel's
+# parallel loop has _TASK_ITERATIONS lanes per task and a few tasks per thread
+_TASK_ITERATIONS = 512
+_TASKS_PER_THREAD = 2
 
 
 @ti.func
@@ -197,7 +202,7 @@ def _extrapolate(q0, q1, q2, q3, known: int):
 
 
 @ti.kernel
-def _gap(mode: ti.template(), wheel_irregular: ti.i32,
+def _gap(mode: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
          params: ti.types.ndarray(dtype=ti.f64, ndim=2),
          wheel_tab: ti.types.ndarray(dtype=ti.f64, ndim=3),
          wheel_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
@@ -216,134 +221,140 @@ def _gap(mode: ti.template(), wheel_irregular: ti.i32,
     or one Newton step of it, and the profile tables are read once per column."""
     P = params.shape[0]
     ny_max = h.shape[2]
-    for column in range(P * ny_max):
-        p = column // ny_max
-        j = column % ny_max
-        nx = ti.cast(params[p, 18], ti.i32)
-        if j < ti.cast(params[p, 19], ti.i32):
-            C, g = _placement(params, p)
-            b, r0 = params[p, 12], params[p, 13]
-            tw = ti.cast(params[p, 20], ti.i32)
-            tr = ti.cast(params[p, 21], ti.i32)
-            tol2 = params[p, 22] * params[p, 22]
-            max_iter = ti.cast(params[p, 23], ti.i32)
-            u0, du = params[p, 14], params[p, 15]  # x0, dx (h_r) or α0, dα (h_w)
-            v = params[p, 16] + (j + 0.5) * params[p, 17]  # y (h_r) or y_w (h_w) of the column
-            known = 0  # converged points just before this one in the column (at most 4 used)
-            if ti.static(mode == _FROM_RAIL):
-                # Eq. 8 in the wheelset frame: x_l + h n_l = (R cos α, y_d, R sin α) with
-                # x_l = C_WRᵀ(x_r − x_wcg), n_l = C_WRᵀ n_r; cos/sin α carried by rotations
-                Ct = C.transpose()
-                z, dz, _inside = _hermite(rail_tab, rail_meta, tr, v, 1.0e3)
-                rough = rail_irr_meta[tr, 2] >= 2.0 and rail_irr_meta[tr, 5] >= 2.0
-                # without irregularity the rail normal is that of the column's profile point
-                # and x_l moves along C_WRᵀ e_x
-                n = ti.Vector([0.0, dz, 1.0], dt=ti.f64).normalized()
-                nl = Ct @ n
-                base = Ct @ (ti.Vector([0.0, v, -z], dt=ti.f64) - g)
-                ex = ti.Vector([Ct[0, 0], Ct[1, 0], Ct[2, 0]], dt=ti.f64)
-                q0 = ti.Vector([0.0, 0.0, 0.0], dt=ti.f64)  # (α, y_d, h) of the last solutions
-                q1, q2, q3 = q0, q0, q0
-                alpha, ca, sa, yd, dist = 0.0, 1.0, 0.0, 0.0, 0.0
-                for i in range(nx):
-                    x = u0 + (i + 0.5) * du
-                    xl = base + x * ex
-                    if rough:
-                        irr, gx, gy = _bilinear(rail_irr, rail_irr_meta, tr, x, v)
-                        n = ti.Vector([-gx, dz - gy, 1.0], dt=ti.f64).normalized()
-                        nl = Ct @ n
-                        xl += irr * ti.Vector([Ct[0, 2], Ct[1, 2], Ct[2, 2]], dt=ti.f64)
-                    if known == 0:
-                        # the wheel point in the direction of the rail point from the axle
-                        alpha = ti.atan2(xl[2], xl[0])
-                        ca, sa = ti.cos(alpha), ti.sin(alpha)
-                        yd = xl[1]
-                        dist = 0.0
-                    else:
-                        e = _extrapolate(q0, q1, q2, q3, known)
-                        ca, sa = _rotate(ca, sa, e[0] - alpha)
-                        alpha, yd, dist = e[0], e[1], e[2]
-                    it = -1
-                    for k in range(max_iter):
-                        R, Ra, Ry, on_wheel = _wheel_radius(wheel_tab, wheel_meta, wheel_irr,
-                                                            wheel_irregular, tw, r0, yd - b, alpha)
-                        if not on_wheel:
-                            break  # beyond the wheel profile: no surface along this normal
-                        f = xl + dist * nl - ti.Vector([R * ca, yd, R * sa], dt=ti.f64)
-                        t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
+    stride = tasks * _TASK_ITERATIONS
+    for lane in range(stride):
+        # task lane // _TASK_ITERATIONS takes the columns ≡ it (mod tasks): both wheels' patches
+        # spread over all tasks
+        column = lane // _TASK_ITERATIONS + tasks * (lane % _TASK_ITERATIONS)
+        while column < P * ny_max:
+            p = column // ny_max
+            j = column % ny_max
+            nx = ti.cast(params[p, 18], ti.i32)
+            if j < ti.cast(params[p, 19], ti.i32):
+                C, g = _placement(params, p)
+                b, r0 = params[p, 12], params[p, 13]
+                tw = ti.cast(params[p, 20], ti.i32)
+                tr = ti.cast(params[p, 21], ti.i32)
+                tol2 = params[p, 22] * params[p, 22]
+                max_iter = ti.cast(params[p, 23], ti.i32)
+                u0, du = params[p, 14], params[p, 15]  # x0, dx (h_r) or α0, dα (h_w)
+                v = params[p, 16] + (j + 0.5) * params[p, 17]  # y (h_r) or y_w (h_w) of the column
+                known = 0  # converged points just before this one in the column (at most 4 used)
+                if ti.static(mode == _FROM_RAIL):
+                    # Eq. 8 in the wheelset frame: x_l + h n_l = (R cos α, y_d, R sin α) with
+                    # x_l = C_WRᵀ(x_r − x_wcg), n_l = C_WRᵀ n_r; cos/sin α carried by rotations
+                    Ct = C.transpose()
+                    z, dz, _inside = _hermite(rail_tab, rail_meta, tr, v, 1.0e3)
+                    rough = rail_irr_meta[tr, 2] >= 2.0 and rail_irr_meta[tr, 5] >= 2.0
+                    # without irregularity the rail normal is that of the column's profile point
+                    # and x_l moves along C_WRᵀ e_x
+                    n = ti.Vector([0.0, dz, 1.0], dt=ti.f64).normalized()
+                    nl = Ct @ n
+                    base = Ct @ (ti.Vector([0.0, v, -z], dt=ti.f64) - g)
+                    ex = ti.Vector([Ct[0, 0], Ct[1, 0], Ct[2, 0]], dt=ti.f64)
+                    q0 = ti.Vector([0.0, 0.0, 0.0], dt=ti.f64)  # (α, y_d, h) of the last solutions
+                    q1, q2, q3 = q0, q0, q0
+                    alpha, ca, sa, yd, dist = 0.0, 1.0, 0.0, 0.0, 0.0
+                    for i in range(nx):
+                        x = u0 + (i + 0.5) * du
+                        xl = base + x * ex
+                        if rough:
+                            irr, gx, gy = _bilinear(rail_irr, rail_irr_meta, tr, x, v)
+                            n = ti.Vector([-gx, dz - gy, 1.0], dt=ti.f64).normalized()
+                            nl = Ct @ n
+                            xl += irr * ti.Vector([Ct[0, 2], Ct[1, 2], Ct[2, 2]], dt=ti.f64)
+                        if known == 0:
+                            # the wheel point in the direction of the rail point from the axle
+                            alpha = ti.atan2(xl[2], xl[0])
+                            ca, sa = ti.cos(alpha), ti.sin(alpha)
+                            yd = xl[1]
+                            dist = 0.0
+                        else:
+                            e = _extrapolate(q0, q1, q2, q3, known)
+                            ca, sa = _rotate(ca, sa, e[0] - alpha)
+                            alpha, yd, dist = e[0], e[1], e[2]
+                        it = -1
+                        for k in range(max_iter):
+                            R, Ra, Ry, on_wheel = _wheel_radius(wheel_tab, wheel_meta, wheel_irr,
+                                                                wheel_irregular, tw, r0, yd - b, alpha)
+                            if not on_wheel:
+                                break  # beyond the wheel profile: no surface along this normal
+                            f = xl + dist * nl - ti.Vector([R * ca, yd, R * sa], dt=ti.f64)
+                            t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
+                            t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
+                            d = _solve3(nl, -t_alpha, -t_y, -f)
+                            # damped: at most 2 mm along the normal and the profile, 0.01 rad round
+                            dist += ti.math.clamp(d[0], -_MAX_STEP, _MAX_STEP)
+                            da = ti.math.clamp(d[1], -_MAX_STEP_ALPHA, _MAX_STEP_ALPHA)
+                            alpha += da
+                            ca, sa = _rotate(ca, sa, da)
+                            yd += ti.math.clamp(d[2], -_MAX_STEP, _MAX_STEP)
+                            if f.norm_sqr() < tol2:
+                                # converged; the step just taken (no new evaluation) leaves an error
+                                # of order |f|² / radius, so the next point's extrapolation is clean
+                                it = k
+                                break
+                        if it >= 0:
+                            q3, q2, q1 = q2, q1, q0
+                            q0 = ti.Vector([alpha, yd, dist], dt=ti.f64)
+                            known = ti.min(known + 1, 4)
+                        else:
+                            known = 0
+                        h[p, i, j] = dist
+                        for c in ti.static(range(3)):
+                            normal[p, i, j, c] = n[c]
+                        partner[p, i, j, 0] = alpha
+                        partner[p, i, j, 1] = yd - b
+                        iters[p, i, j] = it
+                else:
+                    # Eq. 9-10: along the wheel normal at (α, y_d) to the rail; y_d fixed per column,
+                    # α stepping by dα (cos/sin by rotation)
+                    yd = b + v
+                    z, Ry, _inside = _hermite(wheel_tab, wheel_meta, tw, v, -1.0e3)
+                    cd, sd = ti.cos(du), ti.sin(du)
+                    ca, sa = ti.cos(u0 + 0.5 * du), ti.sin(u0 + 0.5 * du)
+                    q0, q1, q2, q3, dist = 0.0, 0.0, 0.0, 0.0, 0.0
+                    for i in range(nx):
+                        alpha = u0 + (i + 0.5) * du
+                        if i > 0:
+                            ca, sa = ca * cd - sa * sd, sa * cd + ca * sd
+                        irr, dirr = 0.0, 0.0
+                        if wheel_irregular != 0:
+                            irr, dirr = _periodic(wheel_irr, tw, alpha)
+                        R = r0 + z + irr
+                        xw = C @ ti.Vector([R * ca, yd, R * sa], dt=ti.f64) + g
+                        t_alpha = ti.Vector([dirr * ca - R * sa, 0.0, dirr * sa + R * ca], dt=ti.f64)
                         t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
-                        d = _solve3(nl, -t_alpha, -t_y, -f)
-                        # damped: at most 2 mm along the normal and the profile, 0.01 rad round
-                        dist += ti.math.clamp(d[0], -_MAX_STEP, _MAX_STEP)
-                        da = ti.math.clamp(d[1], -_MAX_STEP_ALPHA, _MAX_STEP_ALPHA)
-                        alpha += da
-                        ca, sa = _rotate(ca, sa, da)
-                        yd += ti.math.clamp(d[2], -_MAX_STEP, _MAX_STEP)
-                        if f.norm_sqr() < tol2:
-                            # converged; the step just taken (no new evaluation) leaves an error
-                            # of order |f|² / radius, so the next point's extrapolation is clean
-                            it = k
-                            break
-                    if it >= 0:
-                        q3, q2, q1 = q2, q1, q0
-                        q0 = ti.Vector([alpha, yd, dist], dt=ti.f64)
-                        known = ti.min(known + 1, 4)
-                    else:
-                        known = 0
-                    h[p, i, j] = dist
-                    for c in ti.static(range(3)):
-                        normal[p, i, j, c] = n[c]
-                    partner[p, i, j, 0] = alpha
-                    partner[p, i, j, 1] = yd - b
-                    iters[p, i, j] = it
-            else:
-                # Eq. 9-10: along the wheel normal at (α, y_d) to the rail; y_d fixed per column,
-                # α stepping by dα (cos/sin by rotation)
-                yd = b + v
-                z, Ry, _inside = _hermite(wheel_tab, wheel_meta, tw, v, -1.0e3)
-                cd, sd = ti.cos(du), ti.sin(du)
-                ca, sa = ti.cos(u0 + 0.5 * du), ti.sin(u0 + 0.5 * du)
-                q0, q1, q2, q3, dist = 0.0, 0.0, 0.0, 0.0, 0.0
-                for i in range(nx):
-                    alpha = u0 + (i + 0.5) * du
-                    if i > 0:
-                        ca, sa = ca * cd - sa * sd, sa * cd + ca * sd
-                    irr, dirr = 0.0, 0.0
-                    if wheel_irregular != 0:
-                        irr, dirr = _periodic(wheel_irr, tw, alpha)
-                    R = r0 + z + irr
-                    xw = C @ ti.Vector([R * ca, yd, R * sa], dt=ti.f64) + g
-                    t_alpha = ti.Vector([dirr * ca - R * sa, 0.0, dirr * sa + R * ca], dt=ti.f64)
-                    t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
-                    n = C @ t_alpha.cross(t_y).normalized()  # Eq. 7
-                    dist = 0.0
-                    if known > 0:
-                        dist = _extrapolate(q0, q1, q2, q3, known)
-                    it = -1
-                    xr, yr = xw[0], xw[1]
-                    for k in range(max_iter):
-                        # Eq. 10: the rail point below the wheel point along its normal
+                        n = C @ t_alpha.cross(t_y).normalized()  # Eq. 7
+                        dist = 0.0
+                        if known > 0:
+                            dist = _extrapolate(q0, q1, q2, q3, known)
+                        it = -1
+                        xr, yr = xw[0], xw[1]
+                        for k in range(max_iter):
+                            # Eq. 10: the rail point below the wheel point along its normal
+                            xr = xw[0] - dist * n[0]
+                            yr = xw[1] - dist * n[1]
+                            N, Nx, Ny = _rail(rail_tab, rail_meta, rail_irr, rail_irr_meta, tr, xr, yr)
+                            f = xw[2] - dist * n[2] - N
+                            dist -= f / (-n[2] + Nx * n[0] + Ny * n[1])
+                            if f * f < tol2:
+                                it = k  # converged; the last step is kept (as for h_r)
+                                break
                         xr = xw[0] - dist * n[0]
                         yr = xw[1] - dist * n[1]
-                        N, Nx, Ny = _rail(rail_tab, rail_meta, rail_irr, rail_irr_meta, tr, xr, yr)
-                        f = xw[2] - dist * n[2] - N
-                        dist -= f / (-n[2] + Nx * n[0] + Ny * n[1])
-                        if f * f < tol2:
-                            it = k  # converged; the last step is kept (as for h_r)
-                            break
-                    xr = xw[0] - dist * n[0]
-                    yr = xw[1] - dist * n[1]
-                    if it >= 0 and _on_table(rail_meta, tr, yr):
-                        q3, q2, q1, q0 = q2, q1, q0, dist
-                        known = ti.min(known + 1, 4)
-                    else:
-                        known = 0  # no warm start from a failed point or one off the rail
-                    h[p, i, j] = dist
-                    for c in ti.static(range(3)):
-                        normal[p, i, j, c] = n[c]
-                    partner[p, i, j, 0] = xr
-                    partner[p, i, j, 1] = yr
-                    iters[p, i, j] = it
+                        if it >= 0 and _on_table(rail_meta, tr, yr):
+                            q3, q2, q1, q0 = q2, q1, q0, dist
+                            known = ti.min(known + 1, 4)
+                        else:
+                            known = 0  # no warm start from a failed point or one off the rail
+                        h[p, i, j] = dist
+                        for c in ti.static(range(3)):
+                            normal[p, i, j, c] = n[c]
+                        partner[p, i, j, 0] = xr
+                        partner[p, i, j, 1] = yr
+                        iters[p, i, j] = it
+            column += stride
 
 
 def _irregular(tables) -> int:
@@ -358,18 +369,23 @@ def _outputs(params: np.ndarray):
             np.zeros((P, nx, ny), dtype=np.int32))
 
 
+_LAUNCH = {mode: Relaunch(_gap, mode) for mode in (_FROM_RAIL, _FROM_WHEEL)}
+
+
+def _launch(mode: int, params, tables):
+    params = np.ascontiguousarray(params, dtype=np.float64)
+    tables = tuple(np.ascontiguousarray(t, dtype=np.float64) for t in tables)
+    out = _outputs(params)
+    _LAUNCH[mode](_irregular(tables), _TASKS_PER_THREAD * thread_count(), params, *tables, *out)
+    return out
+
+
 def gap_from_rail(params, tables):
     """h_r for all patches in one launch. ``tables`` = (wheel_tab, wheel_meta, wheel_irr,
     rail_tab, rail_meta, rail_irr, rail_irr_meta). Returns (h, normal, partner, iterations)."""
-    params = np.ascontiguousarray(params, dtype=np.float64)
-    out = _outputs(params)
-    _gap(_FROM_RAIL, _irregular(tables), params, *tables, *out)
-    return out
+    return _launch(_FROM_RAIL, params, tables)
 
 
 def gap_from_wheel(params, tables):
     """h_w for all patches in one launch (grid over α and y_w); same tables and outputs."""
-    params = np.ascontiguousarray(params, dtype=np.float64)
-    out = _outputs(params)
-    _gap(_FROM_WHEEL, _irregular(tables), params, *tables, *out)
-    return out
+    return _launch(_FROM_WHEEL, params, tables)
