@@ -46,6 +46,29 @@ def test_vectorised_equals_scalar():
         assert arr[k] == pytest.approx([c.C11, c.C22, c.C23, c.C33], rel=1e-13)
 
 
+def test_table_at_nu_is_the_shared_lookup():
+    # The cached ν interpolation behind creepage_coefficients, creepage_coefficient_array and
+    # FASTSIM's flexibilities. At a tabulated ν its rows are Kalker's Table E.3 (the CSV) inverted,
+    # to rounding of the Lagrange weights (Kronecker deltas there, so rel 1e-15); one object per ν,
+    # shared by all callers; a ν outside [0, 0.5] is an input error.
+    import numpy as np
+    from railti.errors import InputError
+    table = kalker.table_at_nu(0.25)
+    assert table.ratios.shape == (19,) and table.inverse.shape == (4, 19)
+    assert np.all(np.diff(table.ratios) > 0) and table.inverse.flags.c_contiguous
+    assert table.lo == pytest.approx(0.1, rel=1e-11) and table.hi == pytest.approx(10.0, rel=1e-11)
+    for row in _rows():
+        if float(row["nu"]) != 0.25:
+            continue
+        g = float(row["g"])
+        j = int(np.argmin(np.abs(table.ratios - (g if row["ratio_kind"] == "a/b" else 1.0 / g))))
+        for k, name in enumerate(("C11", "C22", "C23", "C33")):
+            assert 1.0 / table.inverse[k, j] == pytest.approx(float(row[name]), rel=1e-15), (row, name)
+    assert kalker.table_at_nu(np.float64(0.25)) is table
+    with pytest.raises(InputError, match="0 <= nu <= 0.5"):
+        kalker.table_at_nu(0.6)
+
+
 @pytest.mark.parametrize("nu", [0.0, 0.25, 0.28, 0.5])
 @pytest.mark.parametrize("ratio", [0.1, 10.0])
 def test_asymptotes_meet_the_table_edge(nu, ratio):

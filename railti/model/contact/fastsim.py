@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
@@ -55,25 +54,14 @@ class FastsimResult:
     pressure: np.ndarray | None = None
 
 
-@lru_cache(maxsize=8)
-def _inverse_coefficients(nu: float) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """Kalker's table interpolated to ν, as :func:`kalker.creepage_coefficient_array` does:
-    (ratios (19,), 1/C11, 1/C22, 1/C23 at ν (3, 19)), and the a/b range of the table."""
-    if not 0.0 <= nu <= 0.5:
-        raise InputError(f"Kalker coefficients are tabulated for 0 <= nu <= 0.5, got {nu:g}")
-    ratios, inverse = kalker._table()
-    inv_at_nu = np.tensordot(kalker._lagrange_weights(nu), inverse, axes=1)
-    return ratios, np.ascontiguousarray(inv_at_nu[:, :3].T), ratios[0] * (1 - 1e-12), ratios[-1] * (1 + 1e-12)
-
-
 def _inverse_creepage_coefficients(a_over_b: np.ndarray, nu: float) -> list[np.ndarray]:
     """[1/C11, 1/C22, 1/C23], each (n,), for a/b (n,): the reciprocals of
-    :func:`kalker.creepage_coefficient_array` (CONTACT interpolates 1/C), with the ν
-    interpolation cached (the per-step hot path); outside the table (or for a bad a/b) that
-    function answers."""
-    ratios, inv, lo, hi = _inverse_coefficients(float(nu))
-    if a_over_b.size and lo <= a_over_b.min() and a_over_b.max() <= hi:   # False for NaN
-        return [np.interp(a_over_b, ratios, inv[k]) for k in range(3)]
+    :func:`kalker.creepage_coefficient_array` (CONTACT interpolates 1/C), looked up in the
+    cached :func:`kalker.table_at_nu` (the per-step hot path); outside the table (or for a bad
+    a/b) that function answers."""
+    table = kalker.table_at_nu(nu)
+    if a_over_b.size and table.lo <= a_over_b.min() and a_over_b.max() <= table.hi:   # False for NaN
+        return [np.interp(a_over_b, table.ratios, table.inverse[k]) for k in range(3)]
     C = kalker.creepage_coefficient_array(a_over_b, nu)
     return [1.0 / C[:, 0], 1.0 / C[:, 1], 1.0 / C[:, 2]]
 

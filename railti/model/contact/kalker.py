@@ -33,6 +33,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
+from typing import NamedTuple
 
 import numpy as np
 
@@ -90,6 +91,43 @@ def _lagrange_weights(nu: float) -> np.ndarray:
     return w
 
 
+class TableAtNu(NamedTuple):
+    """Kalker's table interpolated (quadratically, on 1/C) to one Poisson's ratio ν.
+
+    ratios: (19,) the tabulated a/b, ascending [-].
+    inverse: (4, 19) 1/C11, 1/C22, 1/C23, 1/C33 at ν on those a/b [-], one C-contiguous row per
+        coefficient; ``np.interp(a_over_b, ratios, inverse[k])`` is the table lookup (linear in
+        a/b on 1/C, as CONTACT does).
+    lo, hi: the a/b range of the table, widened by 1e-12 relative; outside it the lookup does
+        not hold and the asymptotes do (:func:`creepage_coefficients`).
+
+    The arrays are shared by every caller of :func:`table_at_nu`: do not write to them. (They
+    are not flagged read-only because ``np.interp`` copies a read-only table on every call,
+    which costs ~0.4 µs per lookup on the FASTSIM hot path.)
+    """
+
+    ratios: np.ndarray
+    inverse: np.ndarray
+    lo: float
+    hi: float
+
+
+@lru_cache(maxsize=8)
+def table_at_nu(nu: float) -> TableAtNu:
+    """Kalker's table at Poisson's ratio ν (0 ≤ ν ≤ 0.5, else InputError), cached per ν.
+
+    The one place the ν interpolation is done: :func:`creepage_coefficients`,
+    :func:`creepage_coefficient_array` and FASTSIM's flexibilities (the per-step hot path) all
+    look a/b up in it.
+    """
+    nu = float(nu)
+    if not 0.0 <= nu <= 0.5:
+        raise InputError(f"Kalker coefficients are tabulated for 0 <= nu <= 0.5, got {nu:g}")
+    ratios, inverse = _table()
+    at_nu = np.ascontiguousarray(np.tensordot(_lagrange_weights(nu), inverse, axes=1).T)  # (4, 19)
+    return TableAtNu(ratios.copy(), at_nu, float(ratios[0] * (1 - 1e-12)), float(ratios[-1] * (1 + 1e-12)))
+
+
 def _asymptotic(a_over_b: float, nu: float) -> CreepCoefficients:
     pi = math.pi
     if a_over_b < 1.0:
@@ -130,13 +168,10 @@ def creepage_coefficients(a_over_b: float, nu: float) -> CreepCoefficients:
     """Kalker's C11, C22, C23, C33 for semi-axis ratio a/b (a along rolling) and Poisson's ratio ν."""
     if not (math.isfinite(a_over_b) and a_over_b > 0.0):
         raise InputError(f"Kalker coefficients: a/b must be > 0, got {a_over_b!r}")
-    if not 0.0 <= nu <= 0.5:
-        raise InputError(f"Kalker coefficients are tabulated for 0 <= nu <= 0.5, got {nu:g}")
-    ratios, inverse = _table()
-    if a_over_b < ratios[0] * (1 - 1e-12) or a_over_b > ratios[-1] * (1 + 1e-12):
+    table = table_at_nu(nu)
+    if a_over_b < table.lo or a_over_b > table.hi:
         return _outside_table(a_over_b, nu)
-    inv_at_nu = np.tensordot(_lagrange_weights(nu), inverse, axes=1)  # (19, 4)
-    inv = [np.interp(a_over_b, ratios, inv_at_nu[:, k]) for k in range(4)]
+    inv = [np.interp(a_over_b, table.ratios, table.inverse[k]) for k in range(4)]
     return CreepCoefficients(*(float(1.0 / v) for v in inv))
 
 
@@ -145,14 +180,11 @@ def creepage_coefficient_array(a_over_b: np.ndarray, nu: float) -> np.ndarray:
     g = np.asarray(a_over_b, dtype=float).reshape(-1)
     if not np.all(np.isfinite(g) & (g > 0.0)):
         raise InputError("Kalker coefficients: every a/b must be a positive finite number")
-    if not 0.0 <= nu <= 0.5:
-        raise InputError(f"Kalker coefficients are tabulated for 0 <= nu <= 0.5, got {nu:g}")
-    ratios, inverse = _table()
-    inv_at_nu = np.tensordot(_lagrange_weights(nu), inverse, axes=1)
+    table = table_at_nu(nu)
     out = np.empty((g.size, 4))
     for k in range(4):
-        out[:, k] = 1.0 / np.interp(g, ratios, inv_at_nu[:, k])
-    outside = (g < ratios[0] * (1 - 1e-12)) | (g > ratios[-1] * (1 + 1e-12))
+        out[:, k] = 1.0 / np.interp(g, table.ratios, table.inverse[k])
+    outside = (g < table.lo) | (g > table.hi)
     for i in np.flatnonzero(outside):
         c = _outside_table(float(g[i]), nu)
         out[i] = (c.C11, c.C22, c.C23, c.C33)
