@@ -97,6 +97,10 @@ def solve_normal(grid: Grid, h, material: ContactMaterial, *, force: float | Non
         p = _hertzian_start(space, h, force=force)
     else:
         p = _hertzian_start(space, h, approach=approach)
+    # _iterate scales its start to the force again (it must: a window holds only part of p).
+    # This first scaling looks redundant but is kept: without it the start differs by one
+    # rounding (p·f, f = 1 ± a few ulp), and on small grids the CG then stops an iteration
+    # earlier or later — CONTACT's Carter 55 × 1 case moves by 1e-8 of Σp.
     if force is not None and p.sum() == 0.0:
         p = np.full(grid.shape, force / (grid.size * dA))
     if force is not None:
