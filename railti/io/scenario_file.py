@@ -147,26 +147,28 @@ def _contact(t: Table, n_wheelsets: int = 4) -> ContactOptions:
     d = ContactOptions()
     normal = t.string("normal", d.normal, choices=("hertz",))
     tangential = t.string("tangential", d.tangential, choices=("fastsim", "linear"))
+    mu = t.number("mu", d.mu, ge=0.0, le=2.0, why="friction coefficient")
     out = ContactOptions(
-        normal=normal, tangential=tangential,
-        mu=t.number("mu", d.mu, ge=0.0, le=2.0, why="friction coefficient"),
+        normal=normal, tangential=tangential, mu=mu,
         fastsim_grid=_grid(t, "fastsim_grid", d.fastsim_grid),
         lateral_range=t.number("lateral_range", d.lateral_range, gt=0.001, le=0.015,
                                why="tabulated lateral shift of the wheelset [m]"),
         table_step=t.number("table_step", d.table_step, gt=1e-5, le=1e-3),
         G=t.number("G", d.G, gt=0.0, why="shear modulus [Pa]"),
         nu=t.number("nu", d.nu, ge=0.0, lt=0.5, why="Poisson's ratio"),
-        **_exact(t, d, n_wheelsets))
+        **_exact(t, d, n_wheelsets, mu))
     t.done()
     if out.table_step > out.lateral_range:
         raise t.error("table_step", "must not exceed lateral_range")
     return out
 
 
-def _exact(t: Table, d: ContactOptions, n_wheelsets: int) -> dict:
+def _exact(t: Table, d: ContactOptions, n_wheelsets: int, mu: float) -> dict:
     """exact_wheelsets = [1, ...] (numbered from the front): NORM + transient TANG on these
     wheelsets (railti.model.exact_contact); exact_element_size [m] of their grids and
-    exact_substeps (TANG steps per time step) only together with exact_wheelsets."""
+    exact_substeps (TANG steps per time step) only together with exact_wheelsets, within the
+    limits of :class:`~railti.model.exact_contact.ExactSettings`. mu: the friction
+    coefficient already read, > 0 with exact wheelsets."""
     ws = t.raw("exact_wheelsets", [])
     if (not isinstance(ws, list)
             or not all(isinstance(i, int) and not isinstance(i, bool) and 1 <= i <= n_wheelsets for i in ws)
@@ -176,10 +178,15 @@ def _exact(t: Table, d: ContactOptions, n_wheelsets: int) -> dict:
         for key in ("exact_element_size", "exact_substeps"):
             if t.has(key):
                 raise t.error(key, "needs exact_wheelsets (the wheelsets with exact contact)")
-    size = t.number("exact_element_size", d.exact_element_size, ge=1e-4, le=2e-3,
-                    why="element size of the NORM/TANG grids [m]")
-    substeps = t.integer("exact_substeps", d.exact_substeps, ge=1, le=20)
-    if ws and not t.number("mu", d.mu) > 0.0:
+        return dict(exact_wheelsets=(), exact_element_size=d.exact_element_size,
+                    exact_substeps=d.exact_substeps)
+    # the model's limits, imported only here: the module loads the solvers (and Taichi), which
+    # only a run with exact wheelsets needs
+    from railti.model.exact_contact import ELEMENT_SIZE_LIMITS, SUBSTEPS_LIMITS
+    size = t.number("exact_element_size", d.exact_element_size, ge=ELEMENT_SIZE_LIMITS[0],
+                    le=ELEMENT_SIZE_LIMITS[1], why="element size of the NORM/TANG grids [m]")
+    substeps = t.integer("exact_substeps", d.exact_substeps, ge=SUBSTEPS_LIMITS[0], le=SUBSTEPS_LIMITS[1])
+    if not mu > 0.0:
         raise t.error("mu", "must be > 0 with exact_wheelsets (TANG needs friction)")
     return dict(exact_wheelsets=tuple(sorted(i - 1 for i in ws)), exact_element_size=size,
                 exact_substeps=substeps)

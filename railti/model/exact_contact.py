@@ -91,11 +91,19 @@ _NORM_TOL = 1e-6      # relative change of the pressure
 _TANG_TOL = 1e-4      # slip in adhesion relative to the largest slip
 
 
+#: the element sizes [m] and TANG substeps per time step a run accepts: checked by
+#: :class:`ExactSettings` and, under their key names, by the scenario reader
+#: (:mod:`railti.io.scenario_file`, ``exact_element_size``, ``exact_substeps``)
+ELEMENT_SIZE_LIMITS = (1e-4, 2e-3)
+SUBSTEPS_LIMITS = (1, 20)
+
+
 @dataclass(frozen=True)
 class ExactSettings:
     """wheelsets: 0-based indices of the exact wheelsets; element_size [m] of the NORM/TANG
-    grids; substeps: TANG steps per time step; mu: friction coefficient; combine_distance [m]
-    (CONTACT's D_COMB, as in :class:`~railti.model.wheelset_forces.ContactSettings`)."""
+    grids (within ELEMENT_SIZE_LIMITS); substeps: TANG steps per time step (within
+    SUBSTEPS_LIMITS); mu: friction coefficient; combine_distance [m] (CONTACT's D_COMB, as in
+    :class:`~railti.model.wheelset_forces.ContactSettings`)."""
 
     wheelsets: tuple[int, ...]
     element_size: float = 5e-4
@@ -106,10 +114,12 @@ class ExactSettings:
     def __post_init__(self):
         if not self.wheelsets:
             raise InputError("exact contact: give at least one wheelset")
-        if not (math.isfinite(self.element_size) and 5e-5 <= self.element_size <= 5e-3):
-            raise InputError(f"exact contact: element_size must lie in [5e-5, 5e-3] m, got {self.element_size!r}")
-        if not (isinstance(self.substeps, int) and 1 <= self.substeps <= 50):
-            raise InputError(f"exact contact: substeps must be an integer in 1..50, got {self.substeps!r}")
+        lo, hi = ELEMENT_SIZE_LIMITS
+        if not (math.isfinite(self.element_size) and lo <= self.element_size <= hi):
+            raise InputError(f"exact contact: element_size must lie in [{lo:g}, {hi:g}] m, got {self.element_size!r}")
+        lo, hi = SUBSTEPS_LIMITS
+        if not (isinstance(self.substeps, int) and lo <= self.substeps <= hi):
+            raise InputError(f"exact contact: substeps must be an integer in {lo}..{hi}, got {self.substeps!r}")
         if not (math.isfinite(self.mu) and self.mu > 0):
             raise InputError(f"exact contact: TANG needs a friction coefficient mu > 0, got {self.mu!r}")
 

@@ -1,0 +1,67 @@
+"""railti.model.exact_contact: its settings' limits are the scenario reader's.
+
+The limits are railti's own choice (ExactSettings, documented in the default scenario as
+1e-4..2e-3 m and 1..20 substeps), so the reference here is the other side of the seam: a value
+the model accepts must parse from a scenario file and one it rejects must be rejected there, with
+the scenario key named (the run would otherwise fail later, naming the model's field).
+"""
+
+import pytest
+
+from railti.errors import InputError
+from railti.io.scenario_file import parse_scenario_text
+from railti.model.exact_contact import ELEMENT_SIZE_LIMITS, SUBSTEPS_LIMITS, ExactSettings
+
+SCENARIO = """
+[vehicle]
+speed = 30.0
+[track]
+[[track.layout]]
+type = "tangent"
+length = 60.0
+[contact]
+exact_wheelsets = [1]
+{contact}
+[run]
+distance = 0.6
+time_step = 1.0e-4
+"""
+
+
+def _parse(contact: str):
+    return parse_scenario_text(SCENARIO.format(contact=contact)).contact
+
+
+@pytest.mark.parametrize("size", [ELEMENT_SIZE_LIMITS[0], ELEMENT_SIZE_LIMITS[1]])
+def test_element_size_limits_accepted_by_both(size):
+    assert _parse(f"exact_element_size = {size!r}").exact_element_size == size
+    assert ExactSettings(wheelsets=(0,), element_size=size).element_size == size
+
+
+@pytest.mark.parametrize("size", [ELEMENT_SIZE_LIMITS[0] * 0.99, ELEMENT_SIZE_LIMITS[1] * 1.01])
+def test_element_size_beyond_the_limits_rejected_by_both(size):
+    with pytest.raises(InputError, match=r"\[contact\] exact_element_size"):
+        _parse(f"exact_element_size = {size!r}")
+    with pytest.raises(InputError, match="element_size"):
+        ExactSettings(wheelsets=(0,), element_size=size)
+
+
+def test_substeps_limits_agree():
+    lo, hi = SUBSTEPS_LIMITS
+    for n in (lo, hi):
+        assert _parse(f"exact_substeps = {n}").exact_substeps == n
+        assert ExactSettings(wheelsets=(0,), substeps=n).substeps == n
+    for n in (lo - 1, hi + 1):
+        with pytest.raises(InputError, match=r"\[contact\] exact_substeps"):
+            _parse(f"exact_substeps = {n}")
+        with pytest.raises(InputError, match="substeps"):
+            ExactSettings(wheelsets=(0,), substeps=n)
+
+
+def test_mu_is_read_once_and_checked_for_exact_wheelsets():
+    # mu = 0 is a valid friction coefficient for a tabulated run, not with exact wheelsets
+    assert _parse("mu = 0.25").mu == 0.25
+    with pytest.raises(InputError, match=r"\[contact\] mu.*TANG needs friction"):
+        _parse("mu = 0.0")
+    with pytest.raises(InputError, match=r"\[contact\] mu"):
+        _parse("mu = 2.5")
