@@ -118,7 +118,9 @@ class Motion:
 @dataclass
 class Locus:
     """Contact locus of one (left-type) wheel at vertical = 0: per wheel slice y_w (n,):
-    vertical gap g [m], contact point x, y (track frame) [m], rail profile coordinate y_r."""
+    vertical gap g [m] (NaN: no locus point), contact point x, y (track frame) [m], rail
+    profile coordinate y_r [m], angle θ from the wheel's lowest point [rad]; rail_slope
+    dz_r/dy at y_r [-] where the kernel computed it (:func:`contact_loci`), else None."""
 
     y_w: np.ndarray
     gap: np.ndarray
@@ -126,6 +128,7 @@ class Locus:
     y: np.ndarray
     y_r: np.ndarray
     theta: np.ndarray
+    rail_slope: np.ndarray | None = None
 
 
 @dataclass
@@ -201,6 +204,13 @@ class _Envelope:
         self.c = np.ascontiguousarray(spline.c, dtype=float)   # (4, n): t³, t², t, 1
         self.lo, self.hi = float(self.x[0]), float(self.x[-1])
         self._x_list, self._c_list = self.x.tolist(), self.c.T.tolist()  # for :meth:`at`
+
+    @cached_property
+    def rows(self) -> np.ndarray:
+        """The spline packed for :mod:`railti.kernels.contact_search` (n + 1, 5)."""
+        from railti.kernels.contact_search import pack_spline
+
+        return pack_spline(self.x, self.c)
 
     def at(self, y: float) -> tuple[float, float, float]:
         """(z, z', z'') at one y [m] (Python floats: no array overhead); NaN outside."""
@@ -348,16 +358,91 @@ def _locus_point(track: Track, pose: Pose, y_w: float, theta: float) -> tuple[fl
     return theta, x, y, y - track.rail_origin
 
 
+def contact_loci(track: Track, poses: list[Pose], y_w: np.ndarray,
+                 theta0: np.ndarray | None = None) -> list[Locus]:
+    """:func:`contact_locus` of several left-type wheels in one kernel launch
+    (:mod:`railti.kernels.contact_search`, the same Newton iteration compiled).
+
+    y_w: slices (n,) shared by all poses, or one row per pose (len(poses), n) [m]; theta0
+    (same shape, optional): starting angles; without them each slice starts from the previous
+    slices' angles (a sweep: y_w ordered). Each locus also carries the rail slope at its
+    points (``Locus.rail_slope``)."""
+    return _run_locus(track, poses, y_w, theta0)[0]
+
+
+def _run_locus(track: Track, poses: list[Pose], y_w: np.ndarray,
+               theta0: np.ndarray | None = None, window: float | None = None):
+    """The locus kernel: (loci, found (J, MAX_FOUND, columns), count (J,)); with a ``window``
+    it also searches the contact points (y_w then a uniform grid shared by all poses)."""
+    from railti.kernels import contact_search
+
+    J = len(poses)
+    y_w = np.ascontiguousarray(np.broadcast_to(np.asarray(y_w, dtype=float),
+                                               (J, np.shape(y_w)[-1])))
+    theta = np.zeros(y_w.shape) if theta0 is None else \
+        np.array(np.broadcast_to(theta0, y_w.shape), dtype=float)
+    wheel, rail = _envelope(track.wheel), _envelope(track.rail)
+    params = np.empty((J, contact_search.N_PARAMS))
+    for j, pose in enumerate(poses):
+        params[j, 0:9] = pose.rotation().ravel()
+        params[j, 9:19] = (pose.lateral, track.rail_origin, track.taping_line,
+                           track.nominal_radius, y_w.shape[1], theta0 is None,
+                           wheel.c.shape[1], rail.c.shape[1], window is not None,
+                           0.0 if window is None else window)
+    out, found, count = contact_search.locus(params, wheel.rows, rail.rows, y_w, theta)
+    loci = [Locus(y_w=y_w[j], gap=out[j, :, 0], x=out[j, :, 1], y=out[j, :, 2],
+                  y_r=out[j, :, 3], theta=theta[j], rail_slope=out[j, :, 4]) for j in range(J)]
+    return loci, found, count
+
+
 def search_contacts(track: Track, pose: Pose, step: float = 5.0e-5,
                     window: float = 1.0e-3) -> list[Patch]:
     """Potential contact points of a left-type wheel: local minima of the vertical gap within
-    ``window`` [m] of the deepest one; ``gap0`` at vertical = 0.
+    ``window`` [m] of the deepest one; ``gap0`` at vertical = 0 (:func:`search_wheels`)."""
+    return search_wheels(track, [pose], step, window)[0]
+
+
+def search_wheels(track: Track, poses: list[Pose], step: float = 5.0e-5,
+                  window: float = 1.0e-3) -> list[list[Patch]]:
+    """:func:`search_contacts` for several left-type wheels (e.g. both wheels of a wheelset,
+    the right one mirrored) in one launch of :mod:`railti.kernels.contact_search`.
 
     The locus is sampled every ``step`` over the wheel profile (kept on the patches for the
-    interval and reference-point steps); each minimum is refined by two parabolic fits, the
-    second on a 1 µm stencil (location to ~1e-9 m); the stencils of all minima, and then
-    their refined points, are solved in one locus call each.
+    interval and reference-point steps); each local minimum within ``window`` [m] of the
+    deepest is refined by two parabolic fits, the second on a 1 µm stencil (location to
+    ~1e-9 m), and solved there. :func:`search_contacts_reference` is the same in NumPy.
     """
+    from railti.kernels.contact_search import FOUND, MAX_FOUND
+
+    lo, hi = track.wheel.y_range
+    y_w = np.arange(lo + step, hi - step, step)
+    loci, found, count = _run_locus(track, poses, y_w, window=window)
+    out = []
+    for locus, rows, n in zip(loci, found, count):
+        if not np.any(np.isfinite(locus.gap)):
+            raise InputError("no wheel slice lies above the rail: check lateral position "
+                             "and gauge")
+        if n > MAX_FOUND:
+            raise SolverError(f"{n} potential contact points within {window * 1e3:g} mm of "
+                              f"the deepest: more than the {MAX_FOUND} the search keeps")
+        patches = []
+        for row in rows[:n]:
+            v = dict(zip(FOUND, row.tolist()))
+            if not (math.isfinite(v["gap0"]) and v["A"] > 0):
+                continue  # a minimum at the edge of the usable locus (next to a cut face)
+            patches.append(Patch(y_wheel=v["y_wheel"], y_rail=v["y_rail"],
+                                 point=np.array([v["x"], v["y"], v["z"]]),
+                                 contact_angle=v["contact_angle"],
+                                 rolling_radius=v["rolling_radius"], A=v["A"], B=v["B"],
+                                 gap0=v["gap0"], theta=v["theta"], locus=locus))
+        out.append(patches)
+    return out
+
+
+def search_contacts_reference(track: Track, pose: Pose, step: float = 5.0e-5,
+                              window: float = 1.0e-3) -> list[Patch]:
+    """:func:`search_contacts` in NumPy (:func:`contact_locus`, cold-started slices): the
+    reference of the kernel."""
     lo, hi = track.wheel.y_range
     y_w = np.arange(lo + step, hi - step, step)
     locus = contact_locus(track, pose, y_w)

@@ -1,0 +1,321 @@
+"""Rigid contact search of wheels over rails (paper §4.2) as a Taichi kernel: the contact locus
+and its local minima, the potential contact points.
+
+For a wheel profile slice y_w (a circle of radius R = r0 + z_w(y_w) round the axle, at
+wheelset lateral coordinate y_d = b + y_w) the locus point is the circle point closest to the
+rail along the vertical: the angle θ from the wheel's lowest point that minimises
+G(θ) = p_z(θ) + z_r(p_y(θ) − Y_rail), p(θ) = C·(R sinθ, y_d, −R cosθ) + (0, lateral, 0),
+with C = C_WR the wheelset rotation and z_r the rail profile (downward). Newton's method on
+G'(θ) = 0, exactly the iteration of :func:`railti.model.wheel_rail.contact_locus` (its NumPy
+reference): steps limited to 0.1 rad, where G'' <= 0 the fixed-point step of
+tanθ = (c20 − n1 c10)/(c12 n1 − c22), converged after a step below 1e-9 rad with G'' > 0,
+at most 30 iterations; a slice whose circle point leaves the rail profile, or that does not
+converge, has no locus point (gap NaN).
+
+With ``search`` set, the same launch then finds the potential contact points of the sampled
+locus as :func:`railti.model.wheel_rail.search_contacts` does: interior local minima of the
+gap (g_k <= g_k−1, g_k < g_k+1) within ``window`` of the deepest, each refined by a parabola
+through its samples, then by a parabola through the locus at ±1 µm, and solved there; per
+point the data of a contact patch (``FOUND`` columns).
+
+Profiles are C² cubic splines z(y) in SciPy's piecewise-polynomial form, packed as rows
+(x_k, c0_k, c1_k, c2_k, c3_k), k < n, and a last row (x_n, 0, 0, 0, 0): on [x_k, x_k+1]
+z = ((c0 t + c1) t + c2) t + c3 with t = y − x_k (:func:`pack_spline`).
+
+Per job (one wheel) a row of ``params`` (J, N_PARAMS): C row-major (0–8), lateral (9),
+Y_rail (10), b (11), r0 (12), slices n (13), warm start (14: 1 = each slice from the previous
+slices' angles, linearly extrapolated, for an ordered sweep; 0 = from the given ``theta``),
+wheel and rail spline interval counts (15, 16), search (17: 1 = find the contact points; the
+slices then form a uniform grid), window [m] (18).
+Arrays (J, n_max): ``y_w`` [m] the slices; ``theta`` [rad] in: starting angles (without warm
+start), out: the locus angles; ``out`` (J, n_max, 5): vertical gap at vertical = 0 [m] (NaN:
+no locus point), x, y of the point in the track frame [m], rail profile coordinate y_r [m],
+rail slope dz_r/dy at y_r [-]. ``found`` (J, MAX_FOUND, len(FOUND)) and ``count`` (J,) the
+contact points (count may exceed MAX_FOUND: then only the first are stored).
+
+The jobs run one after another in one serial task: a sweep of a few thousand slices takes
+~0.1 ms, about what handing a parallel loop to the thread pool costs here.
+"""
+
+import numpy as np
+
+from railti.kernels import Relaunch, runtime
+
+ti = runtime()
+
+N_PARAMS = 19
+N_OUT = 5
+MAX_FOUND = 16
+# columns of ``found``: wheel slice, rail coordinate, point (x, y, z) in the track frame [m],
+# contact angle γ = atan(−z_r') [rad], rolling radius [m], curvatures A, B of the undeformed
+# distance [1/m], vertical gap at vertical = 0 [m], θ [rad]
+FOUND = ("y_wheel", "y_rail", "x", "y", "z", "contact_angle", "rolling_radius", "A", "B",
+         "gap0", "theta")
+_MAX_ITER = 30
+_MAX_STEP = 0.1    # rad
+_CONVERGED = 1e-9  # rad
+_STENCIL = 1e-6    # m, the second parabolic fit's half-width
+
+
+def pack_spline(x: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Rows (n + 1, 5) of a piecewise cubic with breakpoints x (n + 1,) and SciPy coefficients
+    c (4, n) (highest power first)."""
+    x = np.asarray(x, dtype=float)
+    c = np.asarray(c, dtype=float)
+    rows = np.zeros((x.size, 5))
+    rows[:, 0] = x
+    rows[:-1, 1:] = c.T
+    return rows
+
+
+@ti.func
+def _spline(tab: ti.template(), n: int, y: float, k: int):
+    """(z, z', z'', inside, interval) of the packed spline at y, its interval found by walking
+    from interval k (a sweep's previous one; pass -1 for a binary search)."""
+    inside = y >= tab[0, 0] and y <= tab[n, 0]
+    z, z1, z2 = 0.0, 0.0, 0.0
+    if inside:
+        if k < 0:
+            lo, hi = 0, n - 1
+            while lo < hi:
+                mid = (lo + hi + 1) // 2
+                if tab[mid, 0] <= y:
+                    lo = mid
+                else:
+                    hi = mid - 1
+            k = lo
+        while k < n - 1 and y >= tab[k + 1, 0]:
+            k += 1
+        while k > 0 and y < tab[k, 0]:
+            k -= 1
+        t = y - tab[k, 0]
+        c0, c1, c2, c3 = tab[k, 1], tab[k, 2], tab[k, 3], tab[k, 4]
+        z = ((c0 * t + c1) * t + c2) * t + c3
+        z1 = (3.0 * c0 * t + 2.0 * c1) * t + c2
+        z2 = 6.0 * c0 * t + 2.0 * c1
+    return z, z1, z2, inside, ti.max(k, 0)
+
+
+@ti.func
+def _rotate(c: float, s: float, d: float):
+    """(cos, sin) of θ + d from those of θ: by the Taylor series of the rotation for the
+    small steps of a converging Newton iteration (|d| < 1e-3 rad: truncation < 1e-21), else
+    by cos/sin (the sweep carries cosθ, sinθ instead of calling them per iteration)."""
+    cd, sd = 0.0, 0.0
+    if ti.abs(d) < 1.0e-3:
+        d2 = d * d
+        cd = 1.0 - d2 * (0.5 - d2 / 24.0)
+        sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0))
+    else:
+        cd, sd = ti.cos(d), ti.sin(d)
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@ti.func
+def _slice(params: ti.template(), job: int, rail: ti.template(), R: float, yw: float,
+           th: float, ct: float, st: float, kr: int):
+    """The locus point of slice yw (radius R) from the start (θ, cosθ, sinθ): returns
+    (found, θ, cosθ, sinθ, x, y, y_r, gap, rail slope, rail interval)."""
+    c10, c11, c12 = params[job, 3], params[job, 4], params[job, 5]
+    c20, c22 = params[job, 6], params[job, 8]
+    lateral, y_rail, b = params[job, 9], params[job, 10], params[job, 11]
+    nr = ti.cast(params[job, 16], ti.i32)
+    y_lat = c11 * (b + yw) + lateral - y_rail
+    converged = False
+    for _it in range(_MAX_ITER):
+        Rc, Rs = R * ct, R * st
+        _z, z1, z2, on_rail, kr = _spline(rail, nr, c10 * Rs - c12 * Rc + y_lat, kr)
+        if not on_rail:
+            break
+        n1, n2 = -z1, -z2  # N', N'' of the rail height N = −z_r
+        dy = c10 * Rc + c12 * Rs
+        g1 = c20 * Rc + c22 * Rs - n1 * dy
+        g2 = c22 * Rc - c20 * Rs - n2 * dy * dy - n1 * (c12 * Rc - c10 * Rs)
+        step = 0.0
+        if g2 > 0.0:
+            step = -g1 / g2
+        else:
+            step = ti.atan2(-(c20 - n1 * c10), c22 - n1 * c12) - th
+        step = ti.math.clamp(step, -_MAX_STEP, _MAX_STEP)
+        th += step
+        ct, st = _rotate(ct, st, step)
+        if g2 > 0.0 and ti.abs(step) < _CONVERGED:
+            converged = True
+            break
+    lx, lz = R * st, -R * ct
+    yd = b + yw
+    x = params[job, 0] * lx + params[job, 1] * yd + params[job, 2] * lz
+    y = c10 * lx + c11 * yd + c12 * lz + lateral
+    zp = c20 * lx + params[job, 7] * yd + c22 * lz
+    y_r = y - y_rail
+    gap, slope = ti.math.nan, ti.math.nan
+    found = False
+    if converged:
+        z_r, z1_r, _z2, on_rail, kr = _spline(rail, nr, y_r, kr)
+        if on_rail:
+            gap, slope, found = zp + z_r, z1_r, True
+    return found, th, ct, st, x, y, y_r, gap, slope, kr
+
+
+@ti.func
+def _point(params: ti.template(), job: int, wheel: ti.template(), rail: ti.template(),
+           yw: float, th: float):
+    """The locus point of one slice yw from angle θ (binary interval searches): returns
+    (found, θ, x, y, y_r, gap)."""
+    zw, _w1, _w2, on_wheel, _kw = _spline(wheel, ti.cast(params[job, 15], ti.i32), yw, -1)
+    found, x, y, y_r, gap = False, 0.0, 0.0, 0.0, ti.math.nan
+    if on_wheel:
+        found, th, _c, _s, x, y, y_r, gap, _slope, _kr = _slice(
+            params, job, rail, params[job, 12] + zw, yw, th, ti.cos(th), ti.sin(th), -1)
+    return found, th, x, y, y_r, gap
+
+
+@ti.func
+def _parabola_min(y: float, h: float, g0: float, g1: float, g2: float) -> float:
+    """Abscissa of the vertex of the parabola through (y − h, g0), (y, g1), (y + h, g2); y
+    itself where that is not a finite minimum (as wheel_rail._parabola_min)."""
+    curv = g0 - 2.0 * g1 + g2
+    out = y
+    if curv > 0.0 and curv < ti.math.inf:
+        out = y + 0.5 * h * (g0 - g2) / curv
+    return out
+
+
+@ti.func
+def _sampled_theta(theta: ti.template(), job: int, n: int, y0: float, step: float, y: float):
+    """θ of the sampled locus interpolated linearly at slice y (np.interp on a uniform grid,
+    clamped at its ends)."""
+    s = (y - y0) / step
+    out = theta[job, 0]
+    if s >= n - 1.0:
+        out = theta[job, n - 1]
+    elif s > 0.0:
+        k = ti.cast(ti.floor(s), ti.i32)
+        u = s - k
+        out = (1.0 - u) * theta[job, k] + u * theta[job, k + 1]
+    return out
+
+
+@ti.func
+def _search(params: ti.template(), job: int, wheel: ti.template(), rail: ti.template(),
+            y_w: ti.template(), theta: ti.template(), out: ti.template(),
+            found: ti.template(), count: ti.template()):
+    """The potential contact points of job's sampled locus (module docstring)."""
+    n = ti.cast(params[job, 13], ti.i32)
+    y0, step = y_w[job, 0], y_w[job, 1] - y_w[job, 0]
+    deepest = ti.math.inf
+    for s in range(n):
+        g = out[job, s, 0]
+        if g == g:
+            deepest = ti.min(deepest, g)
+    m = 0
+    for k in range(1, n - 1):
+        g0, g1, g2 = out[job, k - 1, 0], out[job, k, 0], out[job, k + 1, 0]
+        g0 = ti.math.inf if g0 != g0 else g0
+        g2 = ti.math.inf if g2 != g2 else g2
+        if g1 == g1 and g1 <= g0 and g1 < g2 and g1 <= deepest + params[job, 18]:
+            if m < MAX_FOUND:
+                y1 = _parabola_min(y_w[job, k], step, g0, g1, g2)
+                ok_m, _t, _x, _y, _yr, gm = _point(params, job, wheel, rail, y1 - _STENCIL,
+                                                   _sampled_theta(theta, job, n, y0, step,
+                                                                  y1 - _STENCIL))
+                ok_c, _t, _x, _y, _yr, gc = _point(params, job, wheel, rail, y1,
+                                                   _sampled_theta(theta, job, n, y0, step, y1))
+                ok_p, _t, _x, _y, _yr, gp = _point(params, job, wheel, rail, y1 + _STENCIL,
+                                                   _sampled_theta(theta, job, n, y0, step,
+                                                                  y1 + _STENCIL))
+                y2 = y1
+                if ok_m and ok_c and ok_p:
+                    y2 = _parabola_min(y1, _STENCIL, gm, gc, gp)
+                ok, th, x, y, y_r, gap = _point(params, job, wheel, rail, y2,
+                                                _sampled_theta(theta, job, n, y0, step, y2))
+                _patch(params, job, wheel, rail, found, m, ok, y2, th, x, y, y_r, gap)
+            m += 1
+    count[job] = m
+
+
+@ti.func
+def _patch(params: ti.template(), job: int, wheel: ti.template(), rail: ti.template(),
+           found: ti.template(), m: int, ok: bool, yw: float, th: float, x: float, y: float,
+           y_r: float, gap: float):
+    """Row m of ``found``: the patch data of a locus point (wheel_rail._patches_from_locus;
+    NaN where the point has no locus point or lies off a profile)."""
+    nan = ti.math.nan
+    z_r, z1_r, z2_r, on_rail, _kr = _spline(rail, ti.cast(params[job, 16], ti.i32), y_r, -1)
+    z_w, z1_w, z2_w, on_wheel, _kw = _spline(wheel, ti.cast(params[job, 15], ti.i32), yw, -1)
+    gamma, R, A, B, z = nan, nan, nan, nan, nan
+    if ok and on_rail and on_wheel:
+        gamma = ti.atan2(-z1_r, 1.0)
+        R = params[job, 12] + z_w
+        kr = z2_r / (1.0 + z1_r * z1_r) ** 1.5
+        kw = z2_w / (1.0 + z1_w * z1_w) ** 1.5
+        A, B, z = 0.5 * ti.cos(gamma) / R, 0.5 * (kr - kw), -z_r
+    else:
+        gap = nan
+    values = ti.Vector([yw, y_r, x, y, z, gamma, R, A, B, gap, th], dt=ti.f64)
+    for c in ti.static(range(len(FOUND))):
+        found[job, m, c] = values[c]
+
+
+@ti.kernel
+def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           wheel: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           rail: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           y_w: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           theta: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           out: ti.types.ndarray(dtype=ti.f64, ndim=3),
+           found: ti.types.ndarray(dtype=ti.f64, ndim=3),
+           count: ti.types.ndarray(dtype=ti.i32, ndim=1)):
+    ti.loop_config(serialize=True)
+    for job in range(params.shape[0]):
+        n = ti.cast(params[job, 13], ti.i32)
+        warm = params[job, 14] != 0.0
+        nw = ti.cast(params[job, 15], ti.i32)
+        kw, kr = 0, 0
+        last, c_last, s_last = 0.0, 1.0, 0.0  # θ, cosθ, sinθ of the last slice with a point
+        trend = 0.0  # its θ minus that of the slice before, when both have points (else 0)
+        for s in range(n):
+            yw = y_w[job, s]
+            th, ct, st = last + trend, c_last, s_last
+            if warm:
+                ct, st = _rotate(ct, st, trend)  # linear extrapolation of θ along the sweep
+            else:
+                th = theta[job, s]
+                ct, st = ti.cos(th), ti.sin(th)
+            zw, _w1, _w2, on_wheel, kw = _spline(wheel, nw, yw, kw)
+            ok, x, y, y_r, gap, slope = False, 0.0, 0.0, 0.0, ti.math.nan, ti.math.nan
+            if on_wheel:
+                ok, th, ct, st, x, y, y_r, gap, slope, kr = _slice(
+                    params, job, rail, params[job, 12] + zw, yw, th, ct, st, kr)
+            if ok:
+                trend = th - last if s > 0 and out[job, s - 1, 0] == out[job, s - 1, 0] else 0.0
+                norm = ti.sqrt(ct * ct + st * st)  # no drift of |(cos, sin)| over a sweep
+                last, c_last, s_last = th, ct / norm, st / norm
+            else:
+                trend = 0.0
+            theta[job, s] = th
+            out[job, s, 0] = gap
+            out[job, s, 1] = x
+            out[job, s, 2] = y
+            out[job, s, 3] = y_r
+            out[job, s, 4] = slope
+        count[job] = 0
+        if params[job, 17] != 0.0:
+            _search(params, job, wheel, rail, y_w, theta, out, found, count)
+
+
+_LAUNCH = Relaunch(_locus)
+
+
+def locus(params: np.ndarray, wheel: np.ndarray, rail: np.ndarray, y_w: np.ndarray,
+          theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Contact locus (and with ``search`` the contact points) of every job in one launch
+    (module docstring). ``params`` (J, N_PARAMS), ``wheel``/``rail`` packed splines
+    (:func:`pack_spline`), ``y_w`` (J, n_max) [m]; ``theta`` (J, n_max) [rad], C-contiguous
+    float64, is overwritten with the locus angles. Returns (out, found, count)."""
+    J = params.shape[0]
+    out = np.empty(y_w.shape + (N_OUT,))
+    found = np.empty((J, MAX_FOUND, len(FOUND)))
+    count = np.empty(J, dtype=np.int32)
+    _LAUNCH(params, wheel, rail, y_w, theta, out, found, count)
+    return out, found, count

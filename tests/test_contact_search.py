@@ -1,0 +1,116 @@
+"""The compiled contact search (railti.kernels.contact_search) against its NumPy reference
+(railti.model.wheel_rail.contact_locus / search_contacts_reference: the same equations,
+vectorised, each slice cold-started), on the Manchester S1002 / UIC60 1:40 pair."""
+
+import numpy as np
+import pytest
+
+from railti.io.profiles import data_path, read_simpack
+from railti.model import wheel_rail as wr
+from railti.model.profiles import Profile
+
+POSES = [wr.Pose(lat, 0.0, roll, yaw) for lat in (-0.01, -0.005, 0.0, 0.0045, 0.009)
+         for yaw in (-0.02, 0.0, 0.012) for roll in (-0.002, 0.0, 0.001)]
+
+
+@pytest.fixture(scope="module")
+def track():
+    w = read_simpack(data_path("MBench_S1002_v3.prw"))
+    r = read_simpack(data_path("MBench_UIC60_v3.prr"))
+    return wr.Track(wheel=Profile(w.y, w.z, "wheel"), rail=Profile(r.y, r.z, "rail"))
+
+
+@pytest.fixture(scope="module")
+def slices(track):
+    lo, hi = track.wheel.y_range
+    return np.arange(lo + 5e-5, hi - 5e-5, 5e-5)
+
+
+def _kernel_starts(locus):
+    """The starting angle of each slice of a kernel sweep: the last slice with a locus point,
+    plus its step from the slice before when that one had a point too (linear extrapolation)
+    for the slice right after it; 0 before the first point."""
+    found = np.isfinite(locus.gap)
+    starts, last, trend = np.zeros(found.size), 0.0, 0.0
+    for s in range(found.size):
+        starts[s] = last + trend
+        if found[s]:
+            trend = locus.theta[s] - last if s > 0 and found[s - 1] else 0.0
+            last = locus.theta[s]
+        else:
+            trend = 0.0
+    return starts
+
+
+def test_sweep_equals_the_reference_from_the_same_starts(track, slices):
+    # Each slice of the sweep starts from its neighbours' angles; the NumPy iteration started
+    # from those same angles must reach the same points: the same Newton iteration in other
+    # arithmetic (cos/sin carried by rotations), to rounding: 1e-14 m and 1e-11 rad.
+    loci = wr.contact_loci(track, POSES, slices)
+    for pose, locus in zip(POSES, loci):
+        ref = wr.contact_locus(track, pose, slices, _kernel_starts(locus))
+        found = np.isfinite(ref.gap)
+        assert np.array_equal(found, np.isfinite(locus.gap))
+        np.testing.assert_allclose(locus.gap[found], ref.gap[found], rtol=0, atol=1e-14)
+        np.testing.assert_allclose(locus.theta[found], ref.theta[found], rtol=0, atol=1e-11)
+        for name in ("x", "y", "y_r"):
+            np.testing.assert_allclose(getattr(locus, name)[found], getattr(ref, name)[found],
+                                       rtol=0, atol=1e-12)
+        slope = track.rail.z(locus.y_r[found], 1)
+        np.testing.assert_allclose(locus.rail_slope[found], slope, rtol=0, atol=1e-12)
+
+
+def test_sweep_finds_every_cold_start_point(track, slices):
+    # The reference cold-starts every slice at θ = 0: wherever that finds a locus point the
+    # warm-started sweep finds the same one (1e-14 m). The sweep may find more: at the rail's
+    # field-side edge a yawed wheel's θ = 0 point lies beyond the rail profile (the reference
+    # gives up there) while the neighbours' angle starts over it.
+    for pose, locus in zip(POSES, wr.contact_loci(track, POSES, slices)):
+        ref = wr.contact_locus(track, pose, slices)
+        cold = np.isfinite(ref.gap)
+        assert np.all(np.isfinite(locus.gap[cold]))
+        np.testing.assert_allclose(locus.gap[cold], ref.gap[cold], rtol=0, atol=1e-14)
+        extra = np.isfinite(locus.gap) & ~cold
+        if np.any(extra):
+            C = pose.rotation()
+            R = track.nominal_radius + track.wheel.z(slices[extra])
+            y0 = C[1, 1] * (track.taping_line + slices[extra]) - C[1, 2] * R + pose.lateral
+            assert np.all(y0 - track.rail_origin > track.rail.y_range[1])
+
+
+def test_search_equals_the_reference_search(track):
+    # Potential contact points of 45 poses (tread, flange root, flange; two-point contacts
+    # among them): the same points as the NumPy search. The second parabolic fit divides
+    # gap differences of ~1e-16 m rounding by a 1 µm stencil's curvature term, so the
+    # location agrees to ~1e-10 m (the search's own accuracy is ~1e-9 m); A, B and the contact
+    # angle follow from the profiles there (B up to 23 1/m at a flange root: 1e-7 relative).
+    two_point = 0
+    for pose in POSES:
+        for side_pose in (pose, pose.mirrored()):
+            ref = wr.search_contacts_reference(track, side_pose)
+            got = wr.search_contacts(track, side_pose)
+            assert len(got) == len(ref)
+            two_point += len(got) > 1
+            for a, b in zip(got, ref):
+                assert a.y_wheel == pytest.approx(b.y_wheel, abs=1e-9)
+                assert a.y_rail == pytest.approx(b.y_rail, abs=1e-9)
+                np.testing.assert_allclose(a.point, b.point, rtol=0, atol=1e-9)
+                assert a.gap0 == pytest.approx(b.gap0, abs=1e-14)
+                assert a.contact_angle == pytest.approx(b.contact_angle, abs=1e-8)
+                assert a.rolling_radius == pytest.approx(b.rolling_radius, abs=1e-10)
+                assert a.A == pytest.approx(b.A, rel=1e-8)
+                assert a.B == pytest.approx(b.B, rel=1e-6)
+                assert a.theta == pytest.approx(b.theta, abs=1e-10)
+                assert a.locus is not None and a.locus.y_w.size > 1000
+    assert two_point >= 5  # the sweep covers multi-point contacts
+
+
+def test_both_wheels_in_one_launch_equal_single_searches(track):
+    # search_wheels solves several wheels in one launch: each wheel's result must be that of
+    # its own search (jobs are independent; exact equality).
+    pose = wr.Pose(-0.005, 0.0, -0.0003554, -0.012)
+    both = wr.search_wheels(track, [pose, pose.mirrored()])
+    for side_pose, patches in zip((pose, pose.mirrored()), both):
+        alone = wr.search_contacts(track, side_pose)
+        assert [p.y_wheel for p in patches] == [p.y_wheel for p in alone]
+        assert [p.gap0 for p in patches] == [p.gap0 for p in alone]
