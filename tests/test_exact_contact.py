@@ -65,3 +65,42 @@ def test_mu_is_read_once_and_checked_for_exact_wheelsets():
         _parse("mu = 0.0")
     with pytest.raises(InputError, match=r"\[contact\] mu"):
         _parse("mu = 2.5")
+
+
+def test_profile_tables_are_built_once_per_profile(monkeypatch):
+    # The gap kernel's profile tables depend on the profiles alone: a step with four wheels, a
+    # grid grown on one of them (a one-wheel launch) and the next step must build the S1002 and
+    # UIC60 tables once each, and every slot must hold its profile's table (as profile_table
+    # builds it; exact equality: copies).
+    import math
+
+    import numpy as np
+
+    import railti.model.exact_contact as ec
+    from railti.io.profiles import uic60
+    from railti.model.profiles import s1002
+    from railti.model.surfaces import profile_table
+
+    wheel, rail = s1002(), uic60(math.atan(1 / 40))
+    built = []
+
+    def counting(profile):
+        built.append(profile)
+        return profile_table(profile)
+
+    monkeypatch.setattr(ec, "profile_table", counting)
+    monkeypatch.setattr(ec, "_PROFILE_TABLES", {})
+
+    def job():
+        return ec.WheelJob(pose=None, velocity=None, omega=None, previous=[], name="w",
+                           wheel=ec._WheelSamples(wheel, None, 0.0, 0, 1.0),
+                           rail=ec._RailSamples(rail, None, 0.0, 1.0))
+
+    box = (0.0, 0.02, -0.01, 0.01, 2.5e-4)
+    four = [job() for _ in range(4)]
+    for jobs in (four, four[:1], four):
+        tables = ec._tables(jobs, [box] * len(jobs))
+        assert tables[0].shape[0] == len(jobs) == tables[3].shape[0]
+    assert built == [wheel, rail]
+    assert np.array_equal(tables[0][3], profile_table(wheel)[0])
+    assert np.array_equal(tables[3][2], profile_table(rail)[0])

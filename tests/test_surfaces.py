@@ -117,3 +117,30 @@ def test_kernel_tables_reproduce_the_surfaces():
     w = WheelSurface(WHEEL, 0.46, harmonics=[Harmonic(20, 1e-4, 0.5)])
     a = np.linspace(-3, 3, 777)
     np.testing.assert_allclose(periodic(w.table(), a)[0], w.irregularity(a)[0], atol=1e-13)
+
+
+def test_kernel_tables_stack_each_surface_into_its_own_slot():
+    # kernel_tables (and the exact contact's per-step tables) pad tables of different sizes
+    # with zeros after their own extent: slot k must hold surface k's table unchanged, as
+    # produced on its own by profile_table / RailSurface.table (exact equality: copies).
+    from railti.model.surfaces import kernel_tables, stack_padded
+    rough = RailSurface(RAIL, corrugation=[Corrugation(0.06, 2e-5)])
+    boxes = [(0.0, 0.02, -0.01, 0.01, 2.5e-4), (0.0, 0.05, -0.02, 0.02, 2.5e-4)]
+    wt, wm, wirr, rt, rm, rirr, rirr_meta = kernel_tables(
+        [WheelSurface(WHEEL, 0.46), WheelSurface(WHEEL, 0.46, harmonics=[Harmonic(3, 1e-4)])],
+        [rough, RailSurface(RAIL)], boxes)
+    wheel_tab, wheel_meta = profile_table(WHEEL)
+    rail_tab, rail_meta = profile_table(RAIL)
+    n = max(wheel_tab.shape[0], rail_tab.shape[0])
+    assert wt.shape == (2, wheel_tab.shape[0], 2) and np.array_equal(wt[1], wheel_tab)
+    assert np.array_equal(wm, np.stack([wheel_meta, wheel_meta])) and rt.shape[1] <= n
+    assert np.array_equal(rt[0], rail_tab) and np.array_equal(rm[1], rail_meta)
+    assert wirr.shape == (2, 8192, 2) and not np.any(wirr[0])
+    grid, meta = rough.table(*boxes[0])
+    assert grid.shape == (81, 81) and rirr.shape == (2, 81, 81)
+    assert np.array_equal(rirr[0], grid) and np.array_equal(rirr_meta[0], meta)
+    assert not np.any(rirr[1]) and rirr_meta[1][2] == 0.0    # an ideal rail: no table (mx = 0)
+    padded = stack_padded([np.ones((2, 3)), np.full((4, 1), 2.0)])
+    assert padded.shape == (2, 4, 3)
+    assert np.array_equal(padded[0], [[1, 1, 1], [1, 1, 1], [0, 0, 0], [0, 0, 0]])
+    assert np.array_equal(padded[1], [[2, 0, 0]] * 4)

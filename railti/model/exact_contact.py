@@ -68,7 +68,7 @@ from railti.model.contact import norm, tang
 from railti.model.contact.creepage import rigid_creepage
 from railti.model.contact.grid import Grid
 from railti.model.materials import ContactMaterial
-from railti.model.surfaces import kernel_tables
+from railti.model.surfaces import profile_table, stack_profile_tables, stack_rail_irregularities
 from railti.model.track_contact import RailInputs, StageTimes, TabulatedContact
 from railti.model.vehicle import ContactForces, WheelsetKinematics
 from railti.model.wheel_rail import (Patch, Pose, Track, _slice_points, combine, kernel_row,
@@ -373,24 +373,31 @@ def _gaps(track: Track, jobs: list[WheelJob], plans, d: float, label: str = "") 
         st.gap = checked_gap(h[k], iters[k], st.grid, f"{label}exact contact, wheel {jobs[w].name}, gap kernel")
 
 
-_PROFILE_TABLES: dict = {}
+#: id(profile) -> (profile, its profile_table): a table depends on its profile alone (the
+#: profile is held so that its id is not reused while the entry lives)
+_PROFILE_TABLES: dict[int, tuple] = {}
+_PROFILE_TABLES_MAX = 16
+
+
+def _profile_table(profile) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`railti.model.surfaces.profile_table` of ``profile``, built once per profile."""
+    entry = _PROFILE_TABLES.get(id(profile))
+    if entry is None:
+        if len(_PROFILE_TABLES) >= _PROFILE_TABLES_MAX:
+            _PROFILE_TABLES.clear()
+        entry = _PROFILE_TABLES[id(profile)] = (profile, profile_table(profile))
+    return entry[1]
 
 
 def _tables(jobs: list[WheelJob], boxes) -> tuple:
-    """The gap kernel's tables: the profile tables of :func:`railti.model.surfaces.kernel_tables`
-    (built once per profile pair and wheel count), this step's wheel and rail irregularities."""
-    key = tuple((id(j.wheel.profile), id(j.rail.profile)) for j in jobs)
-    if key not in _PROFILE_TABLES:
-        _PROFILE_TABLES.clear()
-        _PROFILE_TABLES[key] = (kernel_tables([j.wheel for j in jobs], [j.rail for j in jobs], boxes),
-                                [(j.wheel.profile, j.rail.profile) for j in jobs])   # keeps the ids alive
-    wheel_tab, wheel_meta, _w, rail_tab, rail_meta, _r, _m = _PROFILE_TABLES[key][0]
-    irr = [j.rail.table(*box) for j, box in zip(jobs, boxes)]
-    rail_irr = np.zeros((len(jobs), max(g.shape[0] for g, _ in irr), max(g.shape[1] for g, _ in irr)))
-    for k, (g, _meta) in enumerate(irr):
-        rail_irr[k, :g.shape[0], :g.shape[1]] = g
+    """The gap kernel's tables, table k being job k's: the wheel and rail profile tables (each
+    profile's built once), this step's wheel irregularity and rail irregularity over box k
+    (x0, x1, y0, y1, step) [m]."""
+    wheel_tab, wheel_meta = stack_profile_tables([_profile_table(j.wheel.profile) for j in jobs])
+    rail_tab, rail_meta = stack_profile_tables([_profile_table(j.rail.profile) for j in jobs])
+    rail_irr, rail_irr_meta = stack_rail_irregularities([j.rail.table(*box) for j, box in zip(jobs, boxes)])
     return (wheel_tab, wheel_meta, np.stack([j.wheel.table() for j in jobs]), rail_tab, rail_meta,
-            rail_irr, np.stack([m for _, m in irr]))
+            rail_irr, rail_irr_meta)
 
 
 def _normal(track, job: WheelJob, p: Patch, st: PatchState, material, d: float, label: str) -> None:
@@ -483,13 +490,20 @@ def _settle(normal, material, settings, st, sol, dt_sub: float):
 
 # -- the contact model of the run ---------------------------------------------------------------
 
+def loaded_patches(patches: list[PatchState]) -> tuple[list[PatchState], PatchState | None]:
+    """The patches that carry load (NORM found contact) and the main one among them (the
+    largest normal force; None when no patch carries load)."""
+    live = [p for p in patches if p.normal is not None and p.normal.n_contact > 0]
+    return live, (max(live, key=lambda p: p.normal_force) if live else None)
+
+
 def wheel_total(patches: list[PatchState], side: int, dy: float, dz: float, x: float) -> tuple:
     """(force, moment about the point, point, in_contact) of one wheel in the wheelset's track
     frame from its patches (left-type, right wheel mirrored back), the rails' offsets dy, dz [m]
     added to the point and x [m] the wheelset's position along the frame. The point is the
     normal-force weighted mean of the patch points; the moment collects each patch's moment
     and the moment of its force about that point."""
-    live = [p for p in patches if p.normal is not None and p.normal.n_contact > 0]
+    live, _main = loaded_patches(patches)
     if not live:
         return np.zeros(3), np.zeros(3), np.zeros(3), False
     weights = np.array([p.normal_force for p in live])
@@ -594,12 +608,11 @@ class ExactContact:
             self.lifted[(i, c)] = not touching
             f.force[i, c], f.moment[i, c], f.point[i, c] = force, moment, point if touching else f.point[i, c]
             f.creepage[i, c], f.in_contact[i, c] = creep, touching
-            live = [p for p in patches if p.normal is not None and p.normal.n_contact > 0]
+            live, main = loaded_patches(patches)
             normal[i, c] = sum(p.normal_force for p in live)
             f.normal[i, c] = normal[i, c]
             in_contact[i, c] = touching
-            if live:
-                main = max(live, key=lambda p: p.normal_force)
+            if main is not None:
                 sol = main.normal
                 a[i, c] = 0.5 * sol.grid.dx * np.count_nonzero(sol.contact.any(axis=1))
                 b[i, c] = 0.5 * sol.grid.dy * np.count_nonzero(sol.contact.any(axis=0))
@@ -635,9 +648,8 @@ class ExactContact:
     def _creepage(patches: list[PatchState], c: int, V: float, fallback: np.ndarray) -> np.ndarray:
         """Creepage of the main patch over the reference speed V in the table's convention
         (the mirrored right wheel's η and φ change sign); the table's where lifted off."""
-        live = [p for p in patches if p.normal is not None and p.normal.n_contact > 0]
-        if not live:
+        _live, main = loaded_patches(patches)
+        if main is None:
             return fallback
-        main = max(live, key=lambda p: p.normal_force)
         creep = main.creepage * main.speed / V      # main.speed is V already in a run
         return creep * (np.array([1.0, -1.0, -1.0]) if c == 1 else 1.0)

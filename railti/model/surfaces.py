@@ -241,26 +241,36 @@ def profile_table(profile: Profile, step: float = PROFILE_TABLE_STEP):
     return np.stack([profile.z(y), profile.z(y, 1)], axis=-1), np.array([lo, step, float(n)])
 
 
+def stack_padded(arrays: list[np.ndarray]) -> np.ndarray:
+    """Arrays of one dimension d and differing shapes stacked into (len(arrays), max extent
+    along each axis): each in the leading corner of its slot, zeros after it (the gap kernel
+    reads table k only up to the length its meta row gives)."""
+    shape = tuple(max(a.shape[i] for a in arrays) for i in range(arrays[0].ndim))
+    out = np.zeros((len(arrays),) + shape)
+    for k, a in enumerate(arrays):
+        out[(k,) + tuple(slice(0, n) for n in a.shape)] = a
+    return out
+
+
+def stack_profile_tables(tables: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """The gap kernel's profile tables, (n, max rows, 2) and meta (n, 3), from the
+    (table (rows, 2), meta (3,)) of :func:`profile_table` of n profiles."""
+    return stack_padded([t for t, _ in tables]), np.stack([m for _, m in tables])
+
+
+def stack_rail_irregularities(tables: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """The gap kernel's rail irregularity tables, N_irr (n, max mx, max my) [m] and meta (n, 6),
+    from the (grid (mx, my), meta [x0, dx, mx, y0, dy, my]) of :meth:`RailSurface.table` of n
+    rails."""
+    return stack_padded([g for g, _ in tables]), np.stack([m for _, m in tables])
+
+
 def kernel_tables(wheels: list[WheelSurface], rails: list[RailSurface],
                   rail_boxes: list[tuple[float, float, float, float, float]]):
     """Stack surfaces into the 7 arrays :mod:`railti.kernels.gap` takes. ``rail_boxes`` per
     rail: (x0, x1, y0, y1, step) of the region its irregularity table must cover."""
-    def stack(tabs):
-        n = max(t.shape[0] for t in tabs)
-        out = np.zeros((len(tabs), n) + tabs[0].shape[1:])
-        for k, t in enumerate(tabs):
-            out[k, :t.shape[0]] = t
-        return out
-
-    wt = [profile_table(w.profile) for w in wheels]
-    rt = [profile_table(r.profile) for r in rails]
-    irr = [r.table(*box) for r, box in zip(rails, rail_boxes)]
-    mx = max(g.shape[0] for g, _ in irr)
-    my = max(g.shape[1] for g, _ in irr)
-    rail_irr = np.zeros((len(rails), mx, my))
-    for k, (g, _) in enumerate(irr):
-        rail_irr[k, :g.shape[0], :g.shape[1]] = g
-    return (stack([t for t, _ in wt]), np.stack([m for _, m in wt]),
-            np.stack([w.table() for w in wheels]),
-            stack([t for t, _ in rt]), np.stack([m for _, m in rt]),
-            rail_irr, np.stack([m for _, m in irr]))
+    wheel_tab, wheel_meta = stack_profile_tables([profile_table(w.profile) for w in wheels])
+    rail_tab, rail_meta = stack_profile_tables([profile_table(r.profile) for r in rails])
+    rail_irr, rail_irr_meta = stack_rail_irregularities([r.table(*box) for r, box in zip(rails, rail_boxes)])
+    return (wheel_tab, wheel_meta, np.stack([w.table() for w in wheels]),
+            rail_tab, rail_meta, rail_irr, rail_irr_meta)
