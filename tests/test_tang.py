@@ -260,3 +260,24 @@ def test_solve_on_the_contact_window_equals_the_full_grid(problem, monkeypatch):
     np.testing.assert_array_equal(windowed.adhesion, full.adhesion)
     np.testing.assert_allclose(windowed.px, full.px, atol=1e-6 * scale)
     np.testing.assert_allclose(windowed.py, full.py, atol=1e-6 * scale)
+
+
+def test_operators_are_cached_per_shape_not_position():
+    # The influence kernels depend on the element size and count only (Boussinesq–Cerruti on
+    # a uniform grid is translation invariant): Grid.at_origin is the cache key, so grids of
+    # one shape at different places share one operator, and a part of an operator is the
+    # operator of that part's shape (same kernels, cut from the larger ones).
+    from railti.model.contact.halfspace import halfspace
+
+    grid = Grid(-3e-3, 1e-3, 2e-4, 1.5e-4, 12, 9)
+    origin = grid.at_origin()
+    assert (origin.x0, origin.y0) == (0.0, 0.0)
+    assert (origin.dx, origin.dy, origin.shape) == (grid.dx, grid.dy, grid.shape)
+    moved = Grid(5.0, -2.0, grid.dx, grid.dy, grid.nx, grid.ny)
+    assert halfspace(grid, STEEL) is halfspace(moved, STEEL)
+    assert halfspace(grid, STEEL).grid == origin
+    part = halfspace(grid, STEEL).part(7, 4)
+    assert part.grid == Grid(0.0, 0.0, grid.dx, grid.dy, 7, 4)
+    small = halfspace(part.grid, STEEL)
+    for c in part.kernels:
+        np.testing.assert_array_equal(part.kernels[c], small.kernels[c])

@@ -100,6 +100,12 @@ class Grid:
         return Grid(self.x0 + si.start * self.dx, self.y0 + sj.start * self.dy, self.dx, self.dy,
                     si.stop - si.start, sj.stop - sj.start)
 
+    def at_origin(self) -> "Grid":
+        """The same elements (size and count) with the corner of element (0, 0) at the origin:
+        the key of the influence-operator caches, whose kernels do not depend on where the grid
+        lies."""
+        return Grid(0.0, 0.0, self.dx, self.dy, self.nx, self.ny)
+
     def check_field(self, name: str, values) -> np.ndarray:
         """``values`` as a finite float64 array of the grid's shape, else an InputError."""
         arr = np.asarray(values, dtype=np.float64)

@@ -51,7 +51,7 @@ class HalfSpace:
         if sub is None:
             cx, cy = self.grid.nx - 1, self.grid.ny - 1
             kernels = self._all[:, cx - (nx - 1):cx + nx, cy - (ny - 1):cy + ny]
-            grid = Grid(0.0, 0.0, self.grid.dx, self.grid.dy, nx, ny)
+            grid = self.grid.part(slice(0, nx), slice(0, ny)).at_origin()
             sub = HalfSpace(grid, self.material, self.shift, np.ascontiguousarray(kernels))
             if len(self._parts) >= _PARTS_KEPT:
                 self._parts.pop(next(iter(self._parts)))
@@ -104,7 +104,7 @@ def halfspace(grid: Grid, material: ContactMaterial, shift: tuple[float, float] 
     """A cached :class:`HalfSpace`. The influence depends on the element size and count, not
     on where the grid lies: grids of one shape share one entry (the operator's ``grid`` then
     has its corner at the origin)."""
-    return _cached(Grid(0.0, 0.0, grid.dx, grid.dy, grid.nx, grid.ny), material,
+    return _cached(grid.at_origin(), material,
                    (float(shift[0]), float(shift[1])))
 
 

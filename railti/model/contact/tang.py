@@ -263,11 +263,6 @@ def _check_creepage(creepage):
     return values
 
 
-def _origin(grid: Grid) -> Grid:
-    """The grid moved to the origin: the key of the operator caches (shape and element size)."""
-    return Grid(0.0, 0.0, grid.dx, grid.dy, grid.nx, grid.ny)
-
-
 def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage, *,
                  speed: float = 1.0, dq: float | None = None, spin_field=None, initial=None,
                  tol: float = TOL) -> TangentialSolution:
@@ -288,7 +283,7 @@ def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage
     if not (dq > 0 and speed > 0):
         raise InputError(f"TANG: dq and speed must be > 0, got dq={dq!r}, speed={speed!r}")
     window = _Window.around(grid, normal.contact)
-    apply, from_normal, diag, precond = _steady_operator(_origin(window.grid), material, dq)
+    apply, from_normal, diag, precond = _steady_operator(window.grid.at_origin(), material, dq)
     W = window.cut(_rigid_slip(grid, creepage, spin_field, dq)) * dq \
         + from_normal(window.cut(normal.pressure))
     out = _solve(normal, window, friction, apply, W, diag, precond, initial, tol)
