@@ -64,6 +64,9 @@ def test_kernels_match_numpy_reference(track, irregular):
         np.testing.assert_allclose(h[k, :nn, :nn], eh, atol=1e-12)
         np.testing.assert_allclose(n[k, :nn, :nn], en, atol=1e-12)
         np.testing.assert_allclose(partner[k, :nn, :nn], ep, atol=1e-10)
+    # beyond the smaller grid every output is zero (the kernel writes the padding itself)
+    for a in (h, n, partner, iters):
+        assert not np.any(a[1, 17:]) and not np.any(a[1, :, 17:])
     wrows = []
     for pose, p in ((pose1, p1), (pose2, p2)):
         R = p.rolling_radius
@@ -200,14 +203,19 @@ def test_column_warm_start_needs_one_evaluation_per_point(track):
 def test_relaunch_equals_the_plain_kernel_call(track):
     # The wrapper relaunches a captured launch context with each call's arrays (new outputs,
     # other grid shapes, another task count): every call must give bit for bit what Taichi's
-    # plain call of the same compiled kernel gives on the same inputs (exact equality).
+    # plain call of the same compiled kernel gives on the same inputs (exact equality). The
+    # outputs are allocated uninitialised: the plain call's are filled with garbage first, so
+    # equality also shows that the kernel writes every entry (two patches of unequal grids).
     tables = _tables(track)
     pose, (p,) = _loaded(track, -0.005, -0.012)
     for n, tasks in ((24, 4), (7, 1), (31, 3)):
-        rows = kernel_row(track, pose, _rail_grid(p, n))[None]
+        rows = np.stack([kernel_row(track, pose, _rail_grid(p, n)),
+                         kernel_row(track, pose, _rail_grid(p, n - 3))])
         fast = kgap.gap_from_rail(rows, tables)
         plain = kgap._outputs(rows)
-        kgap._gap(kgap._FROM_RAIL, 0, tasks, rows, *tables, *plain)
+        for a in plain:
+            a.fill(-7)
+        kgap._gap(kgap._FROM_RAIL, False, 0, tasks, rows, *tables, *plain)
         for a, b in zip(fast, plain):
             assert a.shape == b.shape and np.array_equal(a, b)
-    assert kgap._LAUNCH[kgap._FROM_RAIL].bound  # the captured path ran (Taichi 1.7.4 internals)
+    assert kgap._LAUNCH[kgap._FROM_RAIL, kgap.thread_count() == 1].bound  # the captured path ran (Taichi 1.7.4 internals)

@@ -174,6 +174,39 @@ def _solve3(a, b, c, r):
 
 
 @ti.func
+def _interval(tab: ti.template(), meta: ti.template(), t: int, y: float, inv_dy: float):
+    """The interval of Hermite table t holding y as a cubic in τ = y − lo:
+    (lo, hi, c0, c1, c2, c3) with value c0 + τ(c1 + τ(c2 + τ c3)) on [lo, hi] (the table's
+    polynomial there, in powers of τ); lo > hi when y lies beyond the table's ends."""
+    y0 = meta[t, 0]
+    dy = meta[t, 1]
+    n = ti.cast(meta[t, 2], ti.i32)
+    s = (y - y0) * inv_dy
+    lo, hi, c0, c1, c2, c3 = 1.0e30, -1.0e30, 0.0, 0.0, 0.0, 0.0
+    if s >= 0.0 and s <= n - 1.0:
+        k = ti.min(ti.cast(ti.floor(s), ti.i32), n - 2)
+        lo = y0 + k * dy
+        hi = y0 + (k + 1) * dy
+        f0, s0 = tab[t, k, 0], tab[t, k, 1]
+        f1, s1 = tab[t, k + 1, 0], tab[t, k + 1, 1]
+        df = (f1 - f0) * inv_dy
+        c0, c1 = f0, s0
+        c2 = (3.0 * df - 2.0 * s0 - s1) * inv_dy
+        c3 = (s0 + s1 - 2.0 * df) * inv_dy * inv_dy
+    return lo, hi, c0, c1, c2, c3
+
+
+@ti.func
+def _inverse3(a, b, c):
+    """Rows of the inverse of the 3×3 matrix with columns a, b, c (adjugate over determinant)."""
+    bc = b.cross(c)
+    ca = c.cross(a)
+    ab = a.cross(b)
+    inv = 1.0 / a.dot(bc)
+    return ti.Matrix.rows([bc * inv, ca * inv, ab * inv])
+
+
+@ti.func
 def _placement(params: ti.template(), p: int):
     """C_WR (3×3) and x_wcg (3) of patch p's wheelset."""
     C = ti.Matrix([[params[p, 0], params[p, 1], params[p, 2]],
@@ -202,7 +235,7 @@ def _extrapolate(q0, q1, q2, q3, known: int):
 
 
 @ti.kernel
-def _gap(mode: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
+def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
          params: ti.types.ndarray(dtype=ti.f64, ndim=2),
          wheel_tab: ti.types.ndarray(dtype=ti.f64, ndim=3),
          wheel_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
@@ -222,6 +255,7 @@ def _gap(mode: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
     P = params.shape[0]
     ny_max = h.shape[2]
     stride = tasks * _TASK_ITERATIONS
+    ti.loop_config(serialize=serial)
     for lane in range(stride):
         # task lane // _TASK_ITERATIONS takes the columns ≡ it (mod tasks): both wheels' patches
         # spread over all tasks
@@ -230,7 +264,9 @@ def _gap(mode: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
             p = column // ny_max
             j = column % ny_max
             nx = ti.cast(params[p, 18], ti.i32)
-            if j < ti.cast(params[p, 19], ti.i32):
+            if j >= ti.cast(params[p, 19], ti.i32):
+                nx = 0  # a column beyond this patch's grid: padding only
+            else:
                 C, g = _placement(params, p)
                 b, r0 = params[p, 12], params[p, 13]
                 tw = ti.cast(params[p, 20], ti.i32)
@@ -252,9 +288,16 @@ def _gap(mode: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
                     nl = Ct @ n
                     base = Ct @ (ti.Vector([0.0, v, -z], dt=ti.f64) - g)
                     ex = ti.Vector([Ct[0, 0], Ct[1, 0], Ct[2, 0]], dt=ti.f64)
+                    inv_dyw = 1.0 / wheel_meta[tw, 1]
+                    # the wheel profile's table interval last used, as a cubic in y_d − lo
+                    lo, hi, c0, c1, c2, c3 = 1.0e30, -1.0e30, 0.0, 0.0, 0.0, 0.0
                     q0 = ti.Vector([0.0, 0.0, 0.0], dt=ti.f64)  # (α, y_d, h) of the last solutions
                     q1, q2, q3 = q0, q0, q0
-                    alpha, ca, sa, yd, dist = 0.0, 1.0, 0.0, 0.0, 0.0
+                    # (cos, sin) of alpha_c; the angle α itself moves on, and (cos, sin) follow by
+                    # one rotation at the next evaluation
+                    alpha, alpha_c, ca, sa, yd, dist = 0.0, 0.0, 1.0, 0.0, 0.0, 0.0
+                    # inverse Jacobian at the previous point (valid when that point converged)
+                    M = ti.Matrix.zero(ti.f64, 3, 3)
                     for i in range(nx):
                         x = u0 + (i + 0.5) * du
                         xl = base + x * ex
@@ -263,18 +306,53 @@ def _gap(mode: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
                             n = ti.Vector([-gx, dz - gy, 1.0], dt=ti.f64).normalized()
                             nl = Ct @ n
                             xl += irr * ti.Vector([Ct[0, 2], Ct[1, 2], Ct[2, 2]], dt=ti.f64)
+                        it = -1
+                        k0 = 0
                         if known == 0:
                             # the wheel point in the direction of the rail point from the axle
                             alpha = ti.atan2(xl[2], xl[0])
+                            alpha_c = alpha
                             ca, sa = ti.cos(alpha), ti.sin(alpha)
                             yd = xl[1]
                             dist = 0.0
                         else:
                             e = _extrapolate(q0, q1, q2, q3, known)
-                            ca, sa = _rotate(ca, sa, e[0] - alpha)
                             alpha, yd, dist = e[0], e[1], e[2]
-                        it = -1
-                        for k in range(max_iter):
+                            # warm start: one evaluation and a chord step with the previous
+                            # point's inverse Jacobian (it differs by ~dα ≈ 5e-4 relative, so
+                            # the step leaves ~5e-4 |f| < 1e-14 m); the full Newton iteration
+                            # below only when the start misses the tolerance
+                            ca, sa = _rotate(ca, sa, alpha - alpha_c)
+                            alpha_c = alpha
+                            if yd < lo or yd > hi:
+                                lo, hi, c0, c1, c2, c3 = _interval(wheel_tab, wheel_meta, tw,
+                                                                   yd - b, inv_dyw)
+                                lo += b
+                                hi += b
+                            if lo > hi:
+                                k0 = max_iter  # beyond the wheel profile
+                            else:
+                                tau = yd - lo
+                                R = r0 + c0 + tau * (c1 + tau * (c2 + tau * c3))
+                                Ry = c1 + tau * (2.0 * c2 + 3.0 * tau * c3)
+                                Ra = 0.0
+                                if wheel_irregular != 0:
+                                    irr, Ra = _periodic(wheel_irr, tw, alpha)
+                                    R += irr
+                                f = xl + dist * nl - ti.Vector([R * ca, yd, R * sa], dt=ti.f64)
+                                d = M @ (-f)
+                                dist += ti.math.clamp(d[0], -_MAX_STEP, _MAX_STEP)
+                                alpha += ti.math.clamp(d[1], -_MAX_STEP_ALPHA, _MAX_STEP_ALPHA)
+                                yd += ti.math.clamp(d[2], -_MAX_STEP, _MAX_STEP)
+                                t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
+                                t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
+                                M = _inverse3(nl, -t_alpha, -t_y)
+                                if f.norm_sqr() < tol2:
+                                    it = 0
+                                    k0 = max_iter
+                        for k in range(k0, max_iter):
+                            ca, sa = _rotate(ca, sa, alpha - alpha_c)
+                            alpha_c = alpha
                             R, Ra, Ry, on_wheel = _wheel_radius(wheel_tab, wheel_meta, wheel_irr,
                                                                 wheel_irregular, tw, r0, yd - b, alpha)
                             if not on_wheel:
@@ -282,12 +360,11 @@ def _gap(mode: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
                             f = xl + dist * nl - ti.Vector([R * ca, yd, R * sa], dt=ti.f64)
                             t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
                             t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
-                            d = _solve3(nl, -t_alpha, -t_y, -f)
+                            M = _inverse3(nl, -t_alpha, -t_y)
+                            d = M @ (-f)
                             # damped: at most 2 mm along the normal and the profile, 0.01 rad round
                             dist += ti.math.clamp(d[0], -_MAX_STEP, _MAX_STEP)
-                            da = ti.math.clamp(d[1], -_MAX_STEP_ALPHA, _MAX_STEP_ALPHA)
-                            alpha += da
-                            ca, sa = _rotate(ca, sa, da)
+                            alpha += ti.math.clamp(d[1], -_MAX_STEP_ALPHA, _MAX_STEP_ALPHA)
                             yd += ti.math.clamp(d[2], -_MAX_STEP, _MAX_STEP)
                             if f.norm_sqr() < tol2:
                                 # converged; the step just taken (no new evaluation) leaves an error
@@ -354,6 +431,14 @@ def _gap(mode: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
                         partner[p, i, j, 0] = xr
                         partner[p, i, j, 1] = yr
                         iters[p, i, j] = it
+            # the outputs come uninitialised: zeros beyond the patch's grid
+            for i in range(nx, h.shape[1]):
+                h[p, i, j] = 0.0
+                for c in ti.static(range(3)):
+                    normal[p, i, j, c] = 0.0
+                partner[p, i, j, 0] = 0.0
+                partner[p, i, j, 1] = 0.0
+                iters[p, i, j] = 0
             column += stride
 
 
@@ -365,18 +450,21 @@ def _irregular(tables) -> int:
 def _outputs(params: np.ndarray):
     P = params.shape[0]
     nx, ny = int(params[:, 18].max()), int(params[:, 19].max())
-    return (np.zeros((P, nx, ny)), np.zeros((P, nx, ny, 3)), np.zeros((P, nx, ny, 2)),
-            np.zeros((P, nx, ny), dtype=np.int32))
+    return (np.empty((P, nx, ny)), np.empty((P, nx, ny, 3)), np.empty((P, nx, ny, 2)),
+            np.empty((P, nx, ny), dtype=np.int32))
 
 
-_LAUNCH = {mode: Relaunch(_gap, mode) for mode in (_FROM_RAIL, _FROM_WHEEL)}
+# (mode, serial): one thread runs a serial kernel, whose launch skips the thread pool (~50 µs)
+_LAUNCH = {(mode, serial): Relaunch(_gap, mode, serial)
+           for mode in (_FROM_RAIL, _FROM_WHEEL) for serial in (False, True)}
 
 
 def _launch(mode: int, params, tables):
     params = np.ascontiguousarray(params, dtype=np.float64)
     tables = tuple(np.ascontiguousarray(t, dtype=np.float64) for t in tables)
     out = _outputs(params)
-    _LAUNCH[mode](_irregular(tables), _TASKS_PER_THREAD * thread_count(), params, *tables, *out)
+    threads = thread_count()
+    _LAUNCH[mode, threads == 1](_irregular(tables), _TASKS_PER_THREAD * threads, params, *tables, *out)
     return out
 
 
