@@ -27,18 +27,17 @@ def slices(track):
 
 
 def _kernel_starts(locus):
-    """The starting angle of each slice of a kernel sweep: the last slice with a locus point,
-    plus its step from the slice before when that one had a point too (linear extrapolation)
-    for the slice right after it; 0 before the first point."""
+    """The starting angle of each slice of a kernel sweep: the polynomial (constant, linear,
+    quadratic) through the angles of the last one to three consecutive slices with locus
+    points, the last such angle after a slice without; 0 before the first point."""
     found = np.isfinite(locus.gap)
-    starts, last, trend = np.zeros(found.size), 0.0, 0.0
+    starts, run, t1, t2, t3 = np.zeros(found.size), 0, 0.0, 0.0, 0.0
     for s in range(found.size):
-        starts[s] = last + trend
+        starts[s] = (t1, t1, 2 * t1 - t2, 3 * (t1 - t2) + t3)[run]
         if found[s]:
-            trend = locus.theta[s] - last if s > 0 and found[s - 1] else 0.0
-            last = locus.theta[s]
+            t1, t2, t3, run = locus.theta[s], t1, t2, min(run + 1, 3)
         else:
-            trend = 0.0
+            run = min(run, 1)
     return starts
 
 
@@ -114,3 +113,47 @@ def test_both_wheels_in_one_launch_equal_single_searches(track):
         alone = wr.search_contacts(track, side_pose)
         assert [p.y_wheel for p in patches] == [p.y_wheel for p in alone]
         assert [p.gap0 for p in patches] == [p.gap0 for p in alone]
+
+
+@pytest.mark.parametrize("distance", [0.0, 4e-3])
+def test_patches_equal_combine_and_creepages(track, distance):
+    # ContactSearch.patches (compiled) against wheel_rail.combine + patch_creepages (NumPy,
+    # the reference) at the loaded vertical position of each pose, patches merged where their
+    # intervals lie within `distance` (0: Hertz; 4 mm: the exact solver's D_COMB): the same
+    # patches, intervals, reference points and creepages. The reference point's weighted sums
+    # over a few hundred slices run in another order (NumPy sums pairwise), which moves the
+    # mean by tens of roundings: 1e-14 m (of ~0.02 m), 1e-14 rad; creepages 1e-13.
+    from dataclasses import replace
+
+    from railti.model.materials import ContactMaterial, Material
+
+    steel = Material.from_G_nu(8.2e10, 0.28)
+    material = ContactMaterial.of(steel, steel)
+    motion = wr.Motion(2.0, 4.3, 0.01, 0.0, 0.001, 0.02)
+    merged = 0
+    for pose in POSES[::2]:
+        search = wr.ContactSearch(track, [pose, pose.mirrored()])
+        verticals = []
+        for candidates in search.candidates:
+            for p in candidates:
+                wr.hertz_stiffness(p, material)
+            verticals.append(wr.solve_vertical(candidates, 1e4, material))
+        motions = [motion, motion.mirrored()]
+        got = search.patches(verticals, motions, distance)
+        for side_pose, side_motion, candidates, vertical, patches in zip(
+                search.poses, motions, search.candidates, verticals, got):
+            ref = wr.combine(track, side_pose, [replace(p) for p in candidates], vertical,
+                             distance)
+            wr.patch_creepages(track, replace(side_pose, vertical=vertical), side_motion, ref)
+            assert len(patches) == len(ref)
+            merged += len(candidates) > len(patches)
+            for a, b in zip(patches, ref):
+                assert a.interval == pytest.approx(b.interval, abs=1e-15)
+                for name in ("penetration", "y_wheel", "y_rail", "theta", "rolling_radius"):
+                    assert getattr(a, name) == pytest.approx(getattr(b, name), abs=1e-14)
+                assert a.contact_angle == pytest.approx(b.contact_angle, abs=1e-14)
+                np.testing.assert_allclose(a.point, b.point, rtol=0, atol=1e-14)
+                np.testing.assert_allclose(a.creepage, b.creepage, rtol=0, atol=1e-13)
+                assert a.speed == pytest.approx(b.speed, abs=1e-14)
+                assert (a.A, a.B, a.gap0) == (b.A, b.B, b.gap0)  # the kept candidate's data
+    assert merged > 0  # some candidates were merged (or out of contact)

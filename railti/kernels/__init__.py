@@ -130,9 +130,11 @@ class Relaunch:
     Taichi's ``__call__`` costs ≈ 15 µs of Python per ndarray argument on this machine (0.22 ms
     for the gap kernel's 15 arguments). The first call of each argument signature (dtypes,
     dimensions, contiguity) goes through it (compiling, checking); later calls with that
-    signature set the arguments into a kept launch context (addresses and shapes, ≈ 1 µs
-    each) and launch. A non-contiguous array, or a Taichi whose internals differ, takes the
-    plain call. One thread, like all launches (module rules)."""
+    signature set the arguments into a kept launch context (addresses and shapes, ≈ 2 µs
+    each; an argument that is the very object of the last launch is not set again, so an
+    array must not be resized in place between launches) and launch. A non-contiguous
+    array, or a Taichi whose internals differ, takes the plain call. One thread, like all
+    launches (module rules)."""
 
     def __init__(self, kernel, *templates):
         self.kernel, self.templates = kernel, templates
@@ -149,13 +151,16 @@ class Relaunch:
             self.kernel(*self.templates, *args)
             # (a non-contiguous array appears as its type: such calls stay plain)
             if np.ndarray not in signature:
-                self._entries[signature] = _capture(self.kernel, self.templates + args)
+                captured = _capture(self.kernel, self.templates + args)
+                self._entries[signature] = captured and (*captured, [None] * len(args))
             return
         if entry is None:
             self.kernel(*self.templates, *args)
             return
-        compiled, ctx, launch = entry
+        compiled, ctx, launch, last = entry
         for i, a in enumerate(args):
+            if a is last[i]:
+                continue  # the same array (held in ``last``) or value as the last launch
             if isinstance(a, np.ndarray):
                 ctx.set_arg_external_array_with_shape((i,), a.__array_interface__["data"][0],
                                                       a.nbytes, a.shape, 0)
@@ -163,5 +168,6 @@ class Relaunch:
                 ctx.set_arg_int((i,), int(a))
             else:
                 ctx.set_arg_float((i,), float(a))
+            last[i] = a
         launch(compiled, ctx)
         self.bound = True

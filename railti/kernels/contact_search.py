@@ -24,7 +24,7 @@ z = ((c0 t + c1) t + c2) t + c3 with t = y − x_k (:func:`pack_spline`).
 
 Per job (one wheel) a row of ``params`` (J, N_PARAMS): C row-major (0–8), lateral (9),
 Y_rail (10), b (11), r0 (12), slices n (13), warm start (14: 1 = each slice from the previous
-slices' angles, linearly extrapolated, for an ordered sweep; 0 = from the given ``theta``),
+slices' angles, extrapolated, for an ordered sweep; 0 = from the given ``theta``),
 wheel and rail spline interval counts (15, 16), search (17: 1 = find the contact points; the
 slices then form a uniform grid), window [m] (18).
 Arrays (J, n_max): ``y_w`` [m] the slices; ``theta`` [rad] in: starting angles (without warm
@@ -272,13 +272,19 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
         warm = params[job, 14] != 0.0
         nw = ti.cast(params[job, 15], ti.i32)
         kw, kr = 0, 0
-        last, c_last, s_last = 0.0, 1.0, 0.0  # θ, cosθ, sinθ of the last slice with a point
-        trend = 0.0  # its θ minus that of the slice before, when both have points (else 0)
+        # θ of the last three slices (t1 the latest) while they have locus points (``run`` of
+        # them, at most 3 counted), and cosθ, sinθ of the latest
+        t1, t2, t3, run = 0.0, 0.0, 0.0, 0
+        c_last, s_last = 1.0, 0.0
         for s in range(n):
             yw = y_w[job, s]
-            th, ct, st = last + trend, c_last, s_last
-            if warm:
-                ct, st = _rotate(ct, st, trend)  # linear extrapolation of θ along the sweep
+            th, ct, st = t1, c_last, s_last
+            if warm:  # the polynomial through the run's last points (up to quadratic)
+                if run == 2:
+                    th = 2.0 * t1 - t2
+                elif run >= 3:
+                    th = 3.0 * (t1 - t2) + t3
+                ct, st = _rotate(ct, st, th - t1)
             else:
                 th = theta[job, s]
                 ct, st = ti.cos(th), ti.sin(th)
@@ -288,11 +294,11 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                 ok, th, ct, st, x, y, y_r, gap, slope, kr = _slice(
                     params, job, rail, params[job, 12] + zw, yw, th, ct, st, kr)
             if ok:
-                trend = th - last if s > 0 and out[job, s - 1, 0] == out[job, s - 1, 0] else 0.0
                 norm = ti.sqrt(ct * ct + st * st)  # no drift of |(cos, sin)| over a sweep
-                last, c_last, s_last = th, ct / norm, st / norm
+                t1, t2, t3, run = th, t1, t2, ti.min(run + 1, 3)
+                c_last, s_last = ct / norm, st / norm
             else:
-                trend = 0.0
+                run = ti.min(run, 1)  # the next slice starts from the last point, unextrapolated
             theta[job, s] = th
             out[job, s, 0] = gap
             out[job, s, 1] = x
@@ -302,6 +308,192 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
         count[job] = 0
         if params[job, 17] != 0.0:
             _search(params, job, wheel, rail, y_w, theta, out, found, count)
+
+
+# columns of a candidate row (``cand``): wheel slice [m], gap at vertical = 0 [m], contact angle
+# [rad] of a search point; of a ``state`` row: vertical [m], combine distance [m], candidates,
+# wheelset velocity (3) [m/s] and angular velocity (3) [rad/s] in the track frame
+CANDIDATE = ("y_wheel", "gap0", "contact_angle")
+STATE = ("vertical", "distance", "candidates", "vx", "vy", "vz", "wx", "wy", "wz")
+# columns of a patch row of ``patches_at``: the candidate that keeps its data (its index), the
+# penetrated wheel-slice interval [m], penetration [m], the reference point (wheel slice,
+# rail coordinate [m], θ [rad], point (x, y, z) [m]), contact angle [rad], rolling radius
+# [m], creepages ξ, η [-], φ [1/m], rolling speed [m/s], 1 if the reference slice has a locus
+# point (else 0)
+PATCH = ("candidate", "lo", "hi", "penetration", "y_wheel", "y_rail", "theta", "x", "y", "z",
+         "contact_angle", "rolling_radius", "xi", "eta", "phi", "speed", "ok")
+
+
+@ti.func
+def _interval(y_w: ti.template(), out: ti.template(), job: int, n: int, y_wheel: float,
+              vertical: float):
+    """(lo, hi) [m]: the wheel slices round y_wheel where the rigid gap at ``vertical`` < 0,
+    its ends interpolated between samples (wheel_rail.penetrated_interval)."""
+    # first sample index with y_w >= y_wheel (np.searchsorted), kept within [1, n − 2]
+    lo_i, hi_i = 0, n
+    while lo_i < hi_i:
+        mid = (lo_i + hi_i) // 2
+        if y_w[job, mid] < y_wheel:
+            lo_i = mid + 1
+        else:
+            hi_i = mid
+    k = ti.min(ti.max(lo_i, 1), n - 2)
+    gk, gp = _overlap(out, job, k, vertical), _overlap(out, job, k - 1, vertical)
+    if gk >= 0.0 and gp < gk:
+        k -= 1
+    lo, hi = y_wheel, y_wheel
+    if _overlap(out, job, k, vertical) < 0.0:
+        left = k
+        while left > 0 and _overlap(out, job, left - 1, vertical) < 0.0:
+            left -= 1
+        right = k
+        while right < n - 1 and _overlap(out, job, right + 1, vertical) < 0.0:
+            right += 1
+        lo = ti.min(_cross(y_w, out, job, n, left, left - 1, vertical), y_wheel)
+        hi = ti.max(_cross(y_w, out, job, n, right, right + 1, vertical), y_wheel)
+    return lo, hi
+
+
+@ti.func
+def _overlap(out: ti.template(), job: int, k: int, vertical: float) -> float:
+    """Gap of slice k at ``vertical`` [m]; +inf where the slice has no locus point."""
+    g = out[job, k, 0] + vertical
+    if g != g:
+        g = ti.math.inf
+    return g
+
+
+@ti.func
+def _cross(y_w: ti.template(), out: ti.template(), job: int, n: int, i_in: int, i_out: int,
+           vertical: float) -> float:
+    """Where the gap crosses zero between an overlapping slice and the next one outside."""
+    y = y_w[job, i_in]
+    if i_out >= 0 and i_out < n:
+        g_out = _overlap(out, job, i_out, vertical)
+        if g_out < ti.math.inf:
+            g_in = _overlap(out, job, i_in, vertical)
+            y += g_in / (g_in - g_out) * (y_w[job, i_out] - y)
+    return y
+
+
+@ti.func
+def _reference(y_w: ti.template(), out: ti.template(), job: int, n: int, lo: float, hi: float,
+               vertical: float, y_wheel: float, angle: float):
+    """CONTACT's reference point of a patch (wheel_rail.reference_point, rule "contact"): the
+    slices of [lo, hi] weighted with their overlap d^(5/2), their mean wheel slice and mean
+    rail inclination atan(−z_r'); the given (y_wheel, angle) with fewer than 3 weights."""
+    total, ys, incl = 0.0, 0.0, 0.0
+    weights = 0
+    for k in range(n):
+        yk = y_w[job, k]
+        if yk >= lo and yk <= hi:
+            d = -(out[job, k, 0] + vertical)
+            if d > 0.0:
+                w = d * d * ti.sqrt(d)
+                total += w
+                ys += yk * w
+                incl += ti.atan2(-out[job, k, 4], 1.0) * w
+                weights += 1
+    y_ref, a_ref = y_wheel, angle
+    if weights >= 3:
+        y_ref, a_ref = ys / total, incl / total
+    return y_ref, a_ref
+
+
+@ti.kernel
+def _patches_at(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                wheel: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                rail: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                y_w: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                theta: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                out: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                cand: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                state: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                patches: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                count: ti.types.ndarray(dtype=ti.i32, ndim=1)):
+    """The contact patches of each wheel at its vertical position (wheel_rail.combine, rule
+    "contact", then wheel_rail.patch_creepages)."""
+    ti.loop_config(serialize=True)
+    for job in range(params.shape[0]):
+        n = ti.cast(params[job, 13], ti.i32)
+        vertical, distance = state[job, 0], state[job, 1]
+        # the penetrating candidates with their intervals, sorted by interval start (stable)
+        m = 0
+        for c in range(ti.cast(state[job, 2], ti.i32)):
+            if cand[job, c, 1] + vertical < 0.0:
+                lo, hi = _interval(y_w, out, job, n, cand[job, c, 0], vertical)
+                i = m
+                while i > 0 and patches[job, i - 1, 1] > lo:
+                    for col in ti.static(range(3)):
+                        patches[job, i, col] = patches[job, i - 1, col]
+                    i -= 1
+                patches[job, i, 0], patches[job, i, 1], patches[job, i, 2] = c, lo, hi
+                m += 1
+        # merge those whose intervals overlap or lie within ``distance``; the deeper keeps
+        merged = 0
+        for i in range(m):
+            c = ti.cast(patches[job, i, 0], ti.i32)
+            lo, hi = patches[job, i, 1], patches[job, i, 2]
+            if merged > 0 and lo <= patches[job, merged - 1, 2] + distance:
+                q = ti.cast(patches[job, merged - 1, 0], ti.i32)
+                keep = q
+                if cand[job, c, 1] < cand[job, q, 1]:
+                    keep = c
+                patches[job, merged - 1, 0] = keep
+                patches[job, merged - 1, 1] = ti.min(lo, patches[job, merged - 1, 1])
+                patches[job, merged - 1, 2] = ti.max(hi, patches[job, merged - 1, 2])
+            else:
+                patches[job, merged, 0], patches[job, merged, 1] = c, lo
+                patches[job, merged, 2] = hi
+                merged += 1
+        count[job] = merged
+        y0, step = y_w[job, 0], y_w[job, 1] - y_w[job, 0]
+        C = ti.Matrix([[params[job, 0], params[job, 1], params[job, 2]],
+                       [params[job, 3], params[job, 4], params[job, 5]],
+                       [params[job, 6], params[job, 7], params[job, 8]]], dt=ti.f64)
+        centre = ti.Vector([0.0, params[job, 9], vertical], dt=ti.f64)
+        velocity = ti.Vector([state[job, 3], state[job, 4], state[job, 5]], dt=ti.f64)
+        omega = ti.Vector([state[job, 6], state[job, 7], state[job, 8]], dt=ti.f64)
+        for i in range(merged):
+            c = ti.cast(patches[job, i, 0], ti.i32)
+            lo, hi = patches[job, i, 1], patches[job, i, 2]
+            y_ref, angle = _reference(y_w, out, job, n, lo, hi, vertical, cand[job, c, 0],
+                                      cand[job, c, 2])
+            ok, th, x, y, y_r, _gap = _point(params, job, wheel, rail, y_ref,
+                                             _sampled_theta(theta, job, n, y0, step, y_ref))
+            z_r, _z1, _z2, _on_rail, _kr = _spline(rail, ti.cast(params[job, 16], ti.i32),
+                                                   y_r, -1)
+            z_w, _w1, _w2, _on_wheel, _kw = _spline(wheel, ti.cast(params[job, 15], ti.i32),
+                                                    y_ref, -1)
+            R = params[job, 12] + z_w
+            # rigid creepages at the wheel point (railti.model.contact.creepage)
+            wheel_point = C @ ti.Vector([R * ti.sin(th), params[job, 11] + y_ref,
+                                         -R * ti.cos(th)], dt=ti.f64) + centre
+            ca, sa = ti.cos(angle), ti.sin(angle)
+            v = velocity + omega.cross(wheel_point - centre)
+            slip_x = v[0]
+            speed = ti.abs(velocity[0]) - 0.5 * slip_x
+            values = ti.Vector([c, lo, hi, -(cand[job, c, 1] + vertical), y_ref, y_r, th, x, y,
+                                -z_r, angle, R, slip_x / speed, (v[1] * ca + v[2] * sa) / speed,
+                                (-omega[1] * sa + omega[2] * ca) / speed, speed, ok], dt=ti.f64)
+            for col in ti.static(range(len(PATCH))):
+                patches[job, i, col] = values[col]
+
+
+_LAUNCH_PATCHES = Relaunch(_patches_at)
+
+
+def patches_at(params: np.ndarray, wheel: np.ndarray, rail: np.ndarray, y_w: np.ndarray,
+               theta: np.ndarray, out: np.ndarray, cand: np.ndarray,
+               state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The contact patches of every wheel at its vertical position in one launch: ``params``,
+    ``wheel``, ``rail``, ``y_w``, ``theta``, ``out`` those of the search (:func:`locus`),
+    ``cand`` (J, MAX_FOUND, len(CANDIDATE)) its contact points, ``state`` (J, len(STATE)).
+    Returns (patches (J, MAX_FOUND, len(PATCH)), count (J,))."""
+    patches = np.zeros((params.shape[0], MAX_FOUND, len(PATCH)))
+    count = np.empty(params.shape[0], dtype=np.int32)
+    _LAUNCH_PATCHES(params, wheel, rail, y_w, theta, out, cand, state, patches, count)
+    return patches, count
 
 
 _LAUNCH = Relaunch(_locus)

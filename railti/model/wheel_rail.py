@@ -24,6 +24,7 @@ principal curvatures at its deepest point.
 from __future__ import annotations
 
 import bisect
+import copy
 import math
 import weakref
 from dataclasses import dataclass, field, replace
@@ -372,8 +373,9 @@ def contact_loci(track: Track, poses: list[Pose], y_w: np.ndarray,
 
 def _run_locus(track: Track, poses: list[Pose], y_w: np.ndarray,
                theta0: np.ndarray | None = None, window: float | None = None):
-    """The locus kernel: (loci, found (J, MAX_FOUND, columns), count (J,)); with a ``window``
-    it also searches the contact points (y_w then a uniform grid shared by all poses)."""
+    """The locus kernel: (loci, found (J, MAX_FOUND, columns), count (J,), its arrays); with
+    a ``window`` it also searches the contact points (y_w then a uniform grid shared by all
+    poses)."""
     from railti.kernels import contact_search
 
     J = len(poses)
@@ -392,7 +394,7 @@ def _run_locus(track: Track, poses: list[Pose], y_w: np.ndarray,
     out, found, count = contact_search.locus(params, wheel.rows, rail.rows, y_w, theta)
     loci = [Locus(y_w=y_w[j], gap=out[j, :, 0], x=out[j, :, 1], y=out[j, :, 2],
                   y_r=out[j, :, 3], theta=theta[j], rail_slope=out[j, :, 4]) for j in range(J)]
-    return loci, found, count
+    return loci, found, count, (params, wheel.rows, rail.rows, y_w, theta, out)
 
 
 def search_contacts(track: Track, pose: Pose, step: float = 5.0e-5,
@@ -405,38 +407,84 @@ def search_contacts(track: Track, pose: Pose, step: float = 5.0e-5,
 def search_wheels(track: Track, poses: list[Pose], step: float = 5.0e-5,
                   window: float = 1.0e-3) -> list[list[Patch]]:
     """:func:`search_contacts` for several left-type wheels (e.g. both wheels of a wheelset,
-    the right one mirrored) in one launch of :mod:`railti.kernels.contact_search`.
+    the right one mirrored) in one kernel launch (:class:`ContactSearch`)."""
+    return ContactSearch(track, poses, step, window).candidates
 
-    The locus is sampled every ``step`` over the wheel profile (kept on the patches for the
-    interval and reference-point steps); each local minimum within ``window`` [m] of the
-    deepest is refined by two parabolic fits, the second on a 1 µm stencil (location to
-    ~1e-9 m), and solved there. :func:`search_contacts_reference` is the same in NumPy.
+
+class ContactSearch:
+    """The rigid contact search of several left-type wheels, kept for their patches at
+    changing vertical positions (the load iteration): both steps compiled
+    (:mod:`railti.kernels.contact_search`), one launch each for all wheels.
+
+    Search: the locus is sampled every ``step`` [m] over the wheel profile (kept on the
+    patches for the interval and reference-point steps); each local minimum within
+    ``window`` [m] of the deepest is refined by two parabolic fits, the second on a 1 µm
+    stencil (location to ~1e-9 m), and solved there: ``candidates`` per wheel, as
+    :func:`search_contacts_reference` in NumPy. :meth:`patches` is :func:`combine` (rule
+    "contact") followed by :func:`patch_creepages`.
     """
-    from railti.kernels.contact_search import FOUND, MAX_FOUND
 
-    lo, hi = track.wheel.y_range
-    y_w = np.arange(lo + step, hi - step, step)
-    loci, found, count = _run_locus(track, poses, y_w, window=window)
-    out = []
-    for locus, rows, n in zip(loci, found, count):
-        if not np.any(np.isfinite(locus.gap)):
-            raise InputError("no wheel slice lies above the rail: check lateral position "
-                             "and gauge")
-        if n > MAX_FOUND:
-            raise SolverError(f"{n} potential contact points within {window * 1e3:g} mm of "
-                              f"the deepest: more than the {MAX_FOUND} the search keeps")
-        patches = []
-        for row in rows[:n]:
-            v = dict(zip(FOUND, row.tolist()))
-            if not (math.isfinite(v["gap0"]) and v["A"] > 0):
-                continue  # a minimum at the edge of the usable locus (next to a cut face)
-            patches.append(Patch(y_wheel=v["y_wheel"], y_rail=v["y_rail"],
-                                 point=np.array([v["x"], v["y"], v["z"]]),
-                                 contact_angle=v["contact_angle"],
-                                 rolling_radius=v["rolling_radius"], A=v["A"], B=v["B"],
-                                 gap0=v["gap0"], theta=v["theta"], locus=locus))
-        out.append(patches)
-    return out
+    def __init__(self, track: Track, poses: list[Pose], step: float = 5.0e-5,
+                 window: float = 1.0e-3):
+        from railti.kernels.contact_search import CANDIDATE, FOUND, MAX_FOUND
+
+        self.track, self.poses = track, list(poses)
+        lo, hi = track.wheel.y_range
+        y_w = np.arange(lo + step, hi - step, step)
+        loci, found, count, self._arrays = _run_locus(track, self.poses, y_w, window=window)
+        self.candidates: list[list[Patch]] = []
+        self._cand = np.zeros((len(self.poses), MAX_FOUND, len(CANDIDATE)))
+        for j, (locus, rows, n) in enumerate(zip(loci, found, count)):
+            if not np.any(np.isfinite(locus.gap)):
+                raise InputError("no wheel slice lies above the rail: check lateral position "
+                                 "and gauge")
+            if n > MAX_FOUND:
+                raise SolverError(f"{n} potential contact points within {window * 1e3:g} mm "
+                                  f"of the deepest: more than the {MAX_FOUND} the search keeps")
+            patches = []
+            for row in rows[:n]:
+                v = dict(zip(FOUND, row.tolist()))
+                if not (math.isfinite(v["gap0"]) and v["A"] > 0):
+                    continue  # a minimum at the edge of the usable locus (next to a cut face)
+                self._cand[j, len(patches)] = [v[name] for name in CANDIDATE]
+                patches.append(Patch(y_wheel=v["y_wheel"], y_rail=v["y_rail"],
+                                     point=np.array([v["x"], v["y"], v["z"]]),
+                                     contact_angle=v["contact_angle"],
+                                     rolling_radius=v["rolling_radius"], A=v["A"], B=v["B"],
+                                     gap0=v["gap0"], theta=v["theta"], locus=locus))
+            self.candidates.append(patches)
+
+    def patches(self, verticals: list[float], motions: list[Motion],
+                distance: float = 0.0) -> list[list[Patch]]:
+        """Per wheel its patches at vertical position ``verticals[j]`` [m]: the candidates that
+        penetrate, merged where their penetrated intervals lie within ``distance`` [m], each
+        at CONTACT's reference point with its rigid creepages from ``motions[j]``; copies of
+        the candidates (their Hertz data kept), in the order :func:`combine` gives."""
+        from railti.kernels.contact_search import PATCH, STATE, patches_at
+
+        state = np.zeros((len(self.poses), len(STATE)))
+        for j, (pose, motion, vertical) in enumerate(zip(self.poses, motions, verticals)):
+            velocity, omega = wheelset_velocities(self.track, pose, motion)
+            state[j] = (vertical, distance, len(self.candidates[j]), *velocity, *omega)
+        rows, count = patches_at(*self._arrays, self._cand, state)
+        out = []
+        for j, n in enumerate(count):
+            patches = []
+            for row in rows[j, :n]:
+                v = dict(zip(PATCH, row.tolist()))
+                if not v["ok"]:
+                    raise SolverError(f"no contact locus point at the reference slice y_w = "
+                                      f"{v['y_wheel'] * 1e3:.3f} mm of a patch")
+                patch = copy.copy(self.candidates[j][int(v["candidate"])])  # = replace(): faster
+                patch.__dict__.update(
+                    interval=(v["lo"], v["hi"]), penetration=v["penetration"],
+                    y_wheel=v["y_wheel"], y_rail=v["y_rail"], theta=v["theta"],
+                    point=np.array([v["x"], v["y"], v["z"]]), contact_angle=v["contact_angle"],
+                    rolling_radius=v["rolling_radius"], speed=v["speed"],
+                    creepage=np.array([v["xi"], v["eta"], v["phi"]]))
+                patches.append(patch)
+            out.append(patches)
+        return out
 
 
 def search_contacts_reference(track: Track, pose: Pose, step: float = 5.0e-5,

@@ -32,6 +32,7 @@ z up along −g).
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -41,9 +42,9 @@ from railti.model.contact import fastsim, hertz
 from railti.model.contact.grid import Grid
 from railti.model.materials import ContactMaterial
 from railti.model.surfaces import RailSurface, WheelSurface, kernel_tables
-from railti.model.wheel_rail import (Motion, Patch, Pose, Track, combine, hertz_stiffness,
-                                     kernel_row, patch_creepages, search_contacts,
-                                     solve_vertical, wheelset_velocities)
+from railti.model.wheel_rail import (ContactSearch, Motion, Patch, Pose, Track,
+                                     hertz_stiffness, kernel_row, solve_vertical,
+                                     wheelset_velocities)
 
 NORMAL_METHODS = ("hertz", "exact")
 TANGENTIAL_METHODS = ("fastsim", "exact")
@@ -132,10 +133,10 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
     if not (math.isfinite(cant) and abs(cant) <= MAX_CANT):
         raise InputError(f"cant angle must lie within ±{MAX_CANT} rad, got {cant!r}")
     state = {}
-    for side in wheels:
-        pose_m = pose if side == "left" else pose.mirrored()
+    search = ContactSearch(track, [pose if side == "left" else pose.mirrored()
+                                   for side in wheels])
+    for side, pose_m, candidates in zip(wheels, search.poses, search.candidates):
         motion_m = motion if side == "left" else motion.mirrored()
-        candidates = search_contacts(track, pose_m)
         if not candidates and vertical_force is not None:
             raise SolverError(f"{side} wheel at lateral {pose.lateral:g} m, yaw {pose.yaw:g} rad: "
                               "no contact point between wheel and rail profiles, the load cannot "
@@ -152,17 +153,22 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
     pending = list(state)  # wheels whose load is not met yet
     for it in range(iterations):
         jobs = []  # (pose, motion, patch, normal-force target) of every patch of every wheel
+        fresh = [side for side in pending if side not in store]  # new geometry (the exact
+        for side in fresh:                                       # solver reuses its first)
+            st = state[side]
+            if vertical_force is not None:
+                st["vertical"] = solve_vertical(st["candidates"], vertical_force, material,
+                                                st["tangential_vertical"], st["tilt"])
+            st["here"] = replace(st["pose"], vertical=st["vertical"])
+        if fresh:  # the patches of all wheels in one launch
+            found = search.patches([state[side]["vertical"] for side in wheels],
+                                   [state[side]["motion"] for side in wheels],
+                                   settings.combine_distance if exact else 0.0)
+            for side, patches in zip(wheels, found):
+                if side in fresh:
+                    state[side]["patches"] = patches
         for side in pending:
             st = state[side]
-            if side not in store:  # new geometry (the exact solver reuses its first one)
-                fresh = [replace(p) for p in st["candidates"]]
-                if vertical_force is not None:
-                    st["vertical"] = solve_vertical(fresh, vertical_force, material,
-                                                    st["tangential_vertical"], st["tilt"])
-                st["patches"] = combine(track, st["pose"], fresh, st["vertical"],
-                                        settings.combine_distance if exact else 0.0)
-                st["here"] = replace(st["pose"], vertical=st["vertical"])
-                patch_creepages(track, st["here"], st["motion"], st["patches"])
             targets = _normal_targets(st["patches"], material, vertical_force,
                                       st["tangential_vertical"], st["tilt"])
             jobs += [(st["here"], st["motion"], p, N, side)
@@ -313,8 +319,8 @@ def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactS
     if not patches:
         return
     d = settings.element_size
-    nx = int(np.clip(max(math.ceil(2 * p.a / d) for p in patches), 8, 400))
-    ny = int(np.clip(max(math.ceil(2 * p.b / d) for p in patches), 8, 400))
+    nx = min(max(max(math.ceil(2 * p.a / d) for p in patches), 8), 400)
+    ny = min(max(max(math.ceil(2 * p.b / d) for p in patches), 8), 400)
     scales = (1.0, 1.0 + _SLOPE_STEP) if slopes else (1.0,)
     grow = [f ** (1.0 / 3.0) for f in scales]
     totals = fastsim.solve_batch([p.a * g for g in grow for p in patches],
@@ -369,13 +375,31 @@ def gap_grids(track: Track, jobs, element_size: float,
         rows.append(kernel_row(track, pose, (x0, g.dx, y0, g.dy * c, g.nx, g.ny)))
         box = [min(box[0], x0), max(box[1], x0 + g.nx * g.dx),
                min(box[2], y0), max(box[3], y0 + g.ny * g.dy * c)]
-    wheel = wheel_surface or WheelSurface(track.wheel, track.nominal_radius)
-    rail = rail_surface or RailSurface(track.rail)
-    tables = kernel_tables([wheel], [rail], [(box[0], box[1], box[2], box[3],
-                                              0.5 * element_size)])
+    if wheel_surface is None and rail_surface is None:
+        tables = _ideal_tables(track)
+    else:
+        wheel = wheel_surface or WheelSurface(track.wheel, track.nominal_radius)
+        rail = rail_surface or RailSurface(track.rail)
+        tables = kernel_tables([wheel], [rail], [(box[0], box[1], box[2], box[3],
+                                                  0.5 * element_size)])
     h, normal, _partner, iters = gap_from_rail(np.stack(rows), tables)
     return [(g, checked_gap(h[k], iters[k], g, f"gap kernel, patch {k}"), normal[k, :g.nx, :g.ny].copy())
             for k, g in enumerate(grids)]
+
+
+_IDEAL_TABLES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _ideal_tables(track: Track):
+    """The gap kernel's tables of the track's profiles without irregularities (they depend on
+    the two profiles only), built once per wheel and rail profile pair."""
+    per_wheel = _IDEAL_TABLES.setdefault(track.wheel, weakref.WeakKeyDictionary())
+    tables = per_wheel.get(track.rail)
+    if tables is None:
+        tables = per_wheel[track.rail] = kernel_tables(
+            [WheelSurface(track.wheel, track.nominal_radius)], [RailSurface(track.rail)],
+            [(0.0, 1.0, 0.0, 1.0, 1.0)])  # an ideal rail's table does not depend on its box
+    return tables
 
 
 def checked_gap(h: np.ndarray, iterations: np.ndarray, grid: Grid, where: str) -> np.ndarray:

@@ -90,13 +90,20 @@ def _eccentricity(A: float, B: float) -> tuple[float, float]:
     if target == 1.0:
         return 0.0, 1.0
     f = lambda t: _curvature_ratio(*_logit_to_m(t)) - target  # noqa: E731
-    left, right = -10.0, 10.0
+    # bracket round the estimate of Brewe & Hamrock (1977), long/short ≈ 1.0339 ratio^0.636
+    # (a few % off), widened until it holds the root
+    g2 = min(1.0339 * target ** 0.636, 1e150) ** -2.0
+    centre = math.log(max(1.0 - g2, 1e-300) / g2) if g2 < 1.0 else -10.0
+    left, right, width = centre - 0.25, centre + 0.25, 0.5
     while f(left) > 0.0:
-        left *= 2.0
+        left -= width
+        width *= 2.0
         if left < -1400:
             return 0.0, 1.0
+    width = 0.5
     while f(right) < 0.0:
-        right *= 2.0
+        right += width
+        width *= 2.0
         if right > 1400:
             raise InputError(f"Hertz: curvature ratio {target:g} is too extreme")
     t = optimize.brentq(f, left, right, xtol=1e-14, rtol=4 * np.finfo(float).eps, maxiter=300)
