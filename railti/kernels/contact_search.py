@@ -325,19 +325,24 @@ PATCH = ("candidate", "lo", "hi", "penetration", "y_wheel", "y_rail", "theta", "
 
 
 @ti.func
+def _first_at_or_after(y_w: ti.template(), job: int, n: int, y: float) -> int:
+    """The first slice index k with y_w[k] >= y (n if none; np.searchsorted)."""
+    lo, hi = 0, n
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if y_w[job, mid] < y:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@ti.func
 def _interval(y_w: ti.template(), out: ti.template(), job: int, n: int, y_wheel: float,
               vertical: float):
     """(lo, hi) [m]: the wheel slices round y_wheel where the rigid gap at ``vertical`` < 0,
     its ends interpolated between samples (wheel_rail.penetrated_interval)."""
-    # first sample index with y_w >= y_wheel (np.searchsorted), kept within [1, n − 2]
-    lo_i, hi_i = 0, n
-    while lo_i < hi_i:
-        mid = (lo_i + hi_i) // 2
-        if y_w[job, mid] < y_wheel:
-            lo_i = mid + 1
-        else:
-            hi_i = mid
-    k = ti.min(ti.max(lo_i, 1), n - 2)
+    k = ti.min(ti.max(_first_at_or_after(y_w, job, n, y_wheel), 1), n - 2)
     gk, gp = _overlap(out, job, k, vertical), _overlap(out, job, k - 1, vertical)
     if gk >= 0.0 and gp < gk:
         k -= 1
@@ -384,16 +389,16 @@ def _reference(y_w: ti.template(), out: ti.template(), job: int, n: int, lo: flo
     rail inclination atan(−z_r'); the given (y_wheel, angle) with fewer than 3 weights."""
     total, ys, incl = 0.0, 0.0, 0.0
     weights = 0
-    for k in range(n):
-        yk = y_w[job, k]
-        if yk >= lo and yk <= hi:
-            d = -(out[job, k, 0] + vertical)
-            if d > 0.0:
-                w = d * d * ti.sqrt(d)
-                total += w
-                ys += yk * w
-                incl += ti.atan2(-out[job, k, 4], 1.0) * w
-                weights += 1
+    k = _first_at_or_after(y_w, job, n, lo)
+    while k < n and y_w[job, k] <= hi:
+        d = -(out[job, k, 0] + vertical)
+        if d > 0.0:
+            w = d * d * ti.sqrt(d)
+            total += w
+            ys += y_w[job, k] * w
+            incl += ti.atan2(-out[job, k, 4], 1.0) * w
+            weights += 1
+        k += 1
     y_ref, a_ref = y_wheel, angle
     if weights >= 3:
         y_ref, a_ref = ys / total, incl / total

@@ -10,7 +10,7 @@ than the sums (as for FASTSIM), and a serial launch does not wait for a busy sec
 
 import numpy as np
 
-from railti.kernels import runtime
+from railti.kernels import Relaunch, runtime
 
 ti = runtime()
 
@@ -50,6 +50,9 @@ def _strip_sum_serial(q: ti.types.ndarray(dtype=ti.f64, ndim=3),
         _strip(q, mask, out, s // ny, s % ny)
 
 
+_LAUNCH = {False: Relaunch(_strip_sum_serial), True: Relaunch(_strip_sum_parallel)}
+
+
 def strip_sum_from_leading_edge(q: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """Reverse cumulative sum of q along x within each run of ``mask`` (nx, ny); 0 outside.
     q: (nx, ny), or a stack (k, nx, ny) of fields sharing the mask; returns q's shape."""
@@ -59,8 +62,8 @@ def strip_sum_from_leading_edge(q: np.ndarray, mask: np.ndarray) -> np.ndarray:
     if stacked.ndim != 3 or stacked.shape[1:] != m.shape or m.ndim != 2:
         raise ValueError(f"q {q.shape} must be (nx, ny) or (k, nx, ny) with the mask's shape {m.shape}")
     out = np.empty_like(stacked)
-    kernel = _strip_sum_parallel if stacked.size >= _PARALLEL_SIZE else _strip_sum_serial
-    kernel(stacked, m, out)
+    _LAUNCH[stacked.size >= _PARALLEL_SIZE](stacked, m, out)  # ~7 µs instead of ~45 through
+    # Taichi's call, ~50 times per TANG solve
     return out if q.ndim == 3 else out[0]
 
 
