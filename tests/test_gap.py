@@ -202,20 +202,29 @@ def test_column_warm_start_needs_one_evaluation_per_point(track):
 
 def test_relaunch_equals_the_plain_kernel_call(track):
     # The wrapper relaunches a captured launch context with each call's arrays (new outputs,
-    # other grid shapes, another task count): every call must give bit for bit what Taichi's
-    # plain call of the same compiled kernel gives on the same inputs (exact equality). The
-    # outputs are allocated uninitialised: the plain call's are filled with garbage first, so
-    # equality also shows that the kernel writes every entry (two patches of unequal grids).
+    # other grid shapes): every call must give bit for bit what Taichi's plain call of the same
+    # compiled kernel gives on the same inputs and task count (exact equality). The outputs
+    # are allocated uninitialised: the plain call's are filled with garbage first, so equality
+    # also shows that the kernel writes every entry (two patches of unequal grids). Other task
+    # counts deal the columns otherwise (the first rows of a column start from the previous
+    # columns of the same task): the same roots to the tolerance (1e-11 m, converged points).
     tables = _tables(track)
     pose, (p,) = _loaded(track, -0.005, -0.012)
-    for n, tasks in ((24, 4), (7, 1), (31, 3)):
+    serial = kgap.thread_count() == 1
+    tasks = kgap._TASKS_PER_THREAD * kgap.thread_count()
+    for n, other in ((24, 1), (7, 3), (31, 5)):
         rows = np.stack([kernel_row(track, pose, _rail_grid(p, n)),
                          kernel_row(track, pose, _rail_grid(p, n - 3))])
         fast = kgap.gap_from_rail(rows, tables)
-        plain = kgap._outputs(rows)
-        for a in plain:
-            a.fill(-7)
-        kgap._gap(kgap._FROM_RAIL, False, 0, tasks, rows, *tables, *plain)
-        for a, b in zip(fast, plain):
-            assert a.shape == b.shape and np.array_equal(a, b)
-    assert kgap._LAUNCH[kgap._FROM_RAIL, kgap.thread_count() == 1].bound  # the captured path ran (Taichi 1.7.4 internals)
+        for t, exact in ((tasks, True), (other, False)):
+            (nx, ny, flat, flat_iters), plain = kgap._outputs(rows)
+            flat.fill(-7.0)
+            flat_iters.fill(-7)
+            kgap._gap(kgap._FROM_RAIL, serial, 0, t, nx, ny, rows, *tables, flat, flat_iters)
+            if exact:
+                for a, b in zip(fast, plain):
+                    assert a.shape == b.shape and np.array_equal(a, b)
+            else:
+                assert np.all(plain[3] >= 0) == np.all(fast[3] >= 0)
+                np.testing.assert_allclose(plain[0], fast[0], rtol=0, atol=1e-11)
+    assert kgap._LAUNCH[kgap._FROM_RAIL, serial].bound  # the captured path ran (Taichi 1.7.4 internals)

@@ -234,8 +234,22 @@ def _extrapolate(q0, q1, q2, q3, known: int):
     return v
 
 
+@ti.func
+def _store(out: ti.template(), iters: ti.template(), m: int, k: int, h: float, n, a: float,
+           b: float, it: int):
+    """Point k of the flat outputs: h at out[k], the normal at out[m + 3k:], the partner point
+    (a, b) at out[4m + 2k:], the iteration count at iters[k] (m points in all)."""
+    out[k] = h
+    for c in ti.static(range(3)):
+        out[m + 3 * k + c] = n[c]
+    out[4 * m + 2 * k] = a
+    out[4 * m + 2 * k + 1] = b
+    iters[k] = it
+
+
 @ti.kernel
 def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
+         nx_max: ti.i32, ny_max: ti.i32,
          params: ti.types.ndarray(dtype=ti.f64, ndim=2),
          wheel_tab: ti.types.ndarray(dtype=ti.f64, ndim=3),
          wheel_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
@@ -244,23 +258,27 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
          rail_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
          rail_irr: ti.types.ndarray(dtype=ti.f64, ndim=3),
          rail_irr_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
-         h: ti.types.ndarray(dtype=ti.f64, ndim=3),
-         normal: ti.types.ndarray(dtype=ti.f64, ndim=4),
-         partner: ti.types.ndarray(dtype=ti.f64, ndim=4),
-         iters: ti.types.ndarray(dtype=ti.i32, ndim=3)):
+         out: ti.types.ndarray(dtype=ti.f64, ndim=1),
+         iters: ti.types.ndarray(dtype=ti.i32, ndim=1)):
     """h_r (mode _FROM_RAIL) or h_w (_FROM_WHEEL). One task per grid column (patch p, column
     j: fixed y or y_w), serial along x or α: there the surfaces are nearly cylindrical, so the
     solutions of the previous points, extrapolated, start the next one within the tolerance
     or one Newton step of it, and the profile tables are read once per column."""
     P = params.shape[0]
-    ny_max = h.shape[2]
+    m = P * nx_max * ny_max  # grid points of the outputs, padding included
     stride = tasks * _TASK_ITERATIONS
     ti.loop_config(serialize=serial)
+    block = (P * ny_max + tasks - 1) // tasks
     for lane in range(stride):
-        # task lane // _TASK_ITERATIONS takes the columns ≡ it (mod tasks): both wheels' patches
-        # spread over all tasks
-        column = lane // _TASK_ITERATIONS + tasks * (lane % _TASK_ITERATIONS)
-        while column < P * ny_max:
+        # the first lane of task t = lane // _TASK_ITERATIONS takes the t-th block of consecutive
+        # columns, so that the first rows of a column start from its neighbours' solutions
+        first = (lane // _TASK_ITERATIONS) * block
+        column = first
+        last = ti.min(first + block, P * ny_max)
+        if lane % _TASK_ITERATIONS != 0:
+            last = 0
+        alpha0_c, ca0, sa0 = 0.0, 1.0, 0.0  # (h_r) rotation state after row 0 of the last column
+        while column < last:
             p = column // ny_max
             j = column % ny_max
             nx = ti.cast(params[p, 18], ti.i32)
@@ -298,7 +316,11 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                     alpha, alpha_c, ca, sa, yd, dist = 0.0, 0.0, 1.0, 0.0, 0.0, 0.0
                     # inverse Jacobian at the previous point (valid when that point converged)
                     M = ti.Matrix.zero(ti.f64, 3, 3)
+                    # earlier columns of this patch solved by this lane, and the rotation state at
+                    # row 0 of the last one
+                    back = ti.min(j, column - first, 4)
                     for i in range(nx):
+                        k_out = (p * nx_max + i) * ny_max + j
                         x = u0 + (i + 0.5) * du
                         xl = base + x * ex
                         if rough:
@@ -308,16 +330,45 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                             xl += irr * ti.Vector([Ct[0, 2], Ct[1, 2], Ct[2, 2]], dt=ti.f64)
                         it = -1
                         k0 = 0
-                        if known == 0:
+                        # solutions at this row in the previous columns (the same patch)
+                        across = 0
+                        if known < 4:
+                            while across < back:
+                                if iters[k_out - across - 1] < 0:
+                                    break
+                                across += 1
+                        if across > known:
+                            # the first rows of a column: from the previous columns at this row
+                            # rather than from fewer points along the column
+                            Q = ti.Matrix.zero(ti.f64, 4, 3)
+                            for c in ti.static(range(4)):
+                                if c < across:
+                                    kk = k_out - c - 1
+                                    Q[c, 0] = out[4 * m + 2 * kk]
+                                    Q[c, 1] = out[4 * m + 2 * kk + 1] + b
+                                    Q[c, 2] = out[kk]
+                            e = _extrapolate(ti.Vector([Q[0, 0], Q[0, 1], Q[0, 2]], dt=ti.f64),
+                                             ti.Vector([Q[1, 0], Q[1, 1], Q[1, 2]], dt=ti.f64),
+                                             ti.Vector([Q[2, 0], Q[2, 1], Q[2, 2]], dt=ti.f64),
+                                             ti.Vector([Q[3, 0], Q[3, 1], Q[3, 2]], dt=ti.f64),
+                                             across)
+                            alpha, yd, dist = e[0], e[1], e[2]
+                            if i == 0:
+                                alpha_c, ca, sa = alpha0_c, ca0, sa0
+                        elif known == 0:
                             # the wheel point in the direction of the rail point from the axle
                             alpha = ti.atan2(xl[2], xl[0])
-                            alpha_c = alpha
-                            ca, sa = ti.cos(alpha), ti.sin(alpha)
                             yd = xl[1]
                             dist = 0.0
-                        else:
-                            e = _extrapolate(q0, q1, q2, q3, known)
-                            alpha, yd, dist = e[0], e[1], e[2]
+                            if _on_table(wheel_meta, tw, yd - b):
+                                alpha_c = alpha
+                                ca, sa = ti.cos(alpha), ti.sin(alpha)
+                            else:
+                                k0 = max_iter  # beyond the wheel profile (a column off the rail)
+                        if known > 0:
+                            if across <= known:
+                                e = _extrapolate(q0, q1, q2, q3, known)
+                                alpha, yd, dist = e[0], e[1], e[2]
                             # warm start: one evaluation and a chord step with the previous
                             # point's inverse Jacobian (it differs by ~dα ≈ 5e-4 relative, so
                             # the step leaves ~5e-4 |f| < 1e-14 m); the full Newton iteration
@@ -375,14 +426,11 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                             q3, q2, q1 = q2, q1, q0
                             q0 = ti.Vector([alpha, yd, dist], dt=ti.f64)
                             known = ti.min(known + 1, 4)
+                            if i == 0:
+                                alpha0_c, ca0, sa0 = alpha_c, ca, sa
                         else:
                             known = 0
-                        h[p, i, j] = dist
-                        for c in ti.static(range(3)):
-                            normal[p, i, j, c] = n[c]
-                        partner[p, i, j, 0] = alpha
-                        partner[p, i, j, 1] = yd - b
-                        iters[p, i, j] = it
+                        _store(out, iters, m, k_out, dist, n, alpha, yd - b, it)
                 else:
                     # Eq. 9-10: along the wheel normal at (α, y_d) to the rail; y_d fixed per column,
                     # α stepping by dα (cos/sin by rotation)
@@ -425,21 +473,12 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                             known = ti.min(known + 1, 4)
                         else:
                             known = 0  # no warm start from a failed point or one off the rail
-                        h[p, i, j] = dist
-                        for c in ti.static(range(3)):
-                            normal[p, i, j, c] = n[c]
-                        partner[p, i, j, 0] = xr
-                        partner[p, i, j, 1] = yr
-                        iters[p, i, j] = it
+                        _store(out, iters, m, (p * nx_max + i) * ny_max + j, dist, n, xr, yr, it)
             # the outputs come uninitialised: zeros beyond the patch's grid
-            for i in range(nx, h.shape[1]):
-                h[p, i, j] = 0.0
-                for c in ti.static(range(3)):
-                    normal[p, i, j, c] = 0.0
-                partner[p, i, j, 0] = 0.0
-                partner[p, i, j, 1] = 0.0
-                iters[p, i, j] = 0
-            column += stride
+            for i in range(nx, nx_max):
+                _store(out, iters, m, (p * nx_max + i) * ny_max + j, 0.0,
+                       ti.Vector([0.0, 0.0, 0.0], dt=ti.f64), 0.0, 0.0, 0)
+            column += 1
 
 
 def _irregular(tables) -> int:
@@ -448,10 +487,16 @@ def _irregular(tables) -> int:
 
 
 def _outputs(params: np.ndarray):
+    """The kernel's output arguments (nx_max, ny_max, flat float64 buffer, flat int32
+    iterations; uninitialised: the kernel writes every entry) and the views of them returned
+    to the caller: h (P, nx_max, ny_max), normal (…, 3), partner (…, 2), iterations."""
     P = params.shape[0]
     nx, ny = int(params[:, 18].max()), int(params[:, 19].max())
-    return (np.empty((P, nx, ny)), np.empty((P, nx, ny, 3)), np.empty((P, nx, ny, 2)),
-            np.empty((P, nx, ny), dtype=np.int32))
+    m = P * nx * ny
+    flat, iters = np.empty(6 * m), np.empty(m, dtype=np.int32)
+    views = (flat[:m].reshape(P, nx, ny), flat[m:4 * m].reshape(P, nx, ny, 3),
+             flat[4 * m:].reshape(P, nx, ny, 2), iters.reshape(P, nx, ny))
+    return (nx, ny, flat, iters), views
 
 
 # (mode, serial): one thread runs a serial kernel, whose launch skips the thread pool (~50 µs)
@@ -462,9 +507,10 @@ _LAUNCH = {(mode, serial): Relaunch(_gap, mode, serial)
 def _launch(mode: int, params, tables):
     params = np.ascontiguousarray(params, dtype=np.float64)
     tables = tuple(np.ascontiguousarray(t, dtype=np.float64) for t in tables)
-    out = _outputs(params)
+    args, out = _outputs(params)
     threads = thread_count()
-    _LAUNCH[mode, threads == 1](_irregular(tables), _TASKS_PER_THREAD * threads, params, *tables, *out)
+    _LAUNCH[mode, threads == 1](_irregular(tables), _TASKS_PER_THREAD * threads, *args[:2], params,
+                                *tables, *args[2:])
     return out
 
 
