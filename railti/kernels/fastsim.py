@@ -281,15 +281,16 @@ def packed_buffer(n: int) -> np.ndarray:
     return buf
 
 
-def run_packed(buf: np.ndarray, nx: int, ny: int) -> np.ndarray:
+def run_packed(buf: np.ndarray, nx, ny) -> np.ndarray:
     """FASTSIM of the patches whose parameters are in ``buf[:, :N_PARAMS]`` (a buffer of
-    :func:`packed_buffer`) on nx × ny grids, in one launch. Returns a view of the totals
-    ``buf[:, C_TOTALS:]`` (n, 7) (see :func:`fastsim`), valid until the next launch."""
+    :func:`packed_buffer`) on nx × ny grids (ints, or one per patch (n,)), in one launch.
+    Returns a view of the totals ``buf[:, C_TOTALS:]`` (n, 7) (see :func:`fastsim`), valid
+    until the next launch."""
     n = buf.shape[0]
     if n:
         buf[:, C_NX] = nx
         buf[:, C_NY] = ny
-        serial = n * nx * ny < SERIAL_ELEMENTS
+        serial = float(np.dot(buf[:, C_NX], buf[:, C_NY])) < SERIAL_ELEMENTS
         launch = _LAUNCHERS.get((id(buf), serial))
         if launch is None or launch.arrays[0] is not buf:
             launch = _LAUNCHERS[id(buf), serial] = BoundLaunch(_fastsim_serial if serial else _fastsim_parallel, buf)

@@ -24,7 +24,6 @@ principal curvatures at its deepest point.
 from __future__ import annotations
 
 import bisect
-import copy
 import math
 import weakref
 from dataclasses import dataclass, field, replace
@@ -475,8 +474,8 @@ class ContactSearch:
                 if not v["ok"]:
                     raise SolverError(f"no contact locus point at the reference slice y_w = "
                                       f"{v['y_wheel'] * 1e3:.3f} mm of a patch")
-                patch = copy.copy(self.candidates[j][int(v["candidate"])])  # = replace(): faster
-                patch.__dict__.update(
+                patch = _updated(
+                    self.candidates[j][int(v["candidate"])],
                     interval=(v["lo"], v["hi"]), penetration=v["penetration"],
                     y_wheel=v["y_wheel"], y_rail=v["y_rail"], theta=v["theta"],
                     point=np.array([v["x"], v["y"], v["z"]]), contact_angle=v["contact_angle"],
@@ -485,6 +484,14 @@ class ContactSearch:
                 patches.append(patch)
             out.append(patches)
         return out
+
+
+def _updated(patch: Patch, **changes) -> Patch:
+    """``dataclasses.replace(patch, **changes)`` without re-running the constructor (a third
+    of the time: Patch has 30 fields and no checks)."""
+    new = object.__new__(Patch)
+    new.__dict__.update(patch.__dict__, **changes)
+    return new
 
 
 def search_contacts_reference(track: Track, pose: Pose, step: float = 5.0e-5,

@@ -319,8 +319,8 @@ def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactS
     if not patches:
         return
     d = settings.element_size
-    nx = min(max(max(math.ceil(2 * p.a / d) for p in patches), 8), 400)
-    ny = min(max(max(math.ceil(2 * p.b / d) for p in patches), 8), 400)
+    nx = [min(max(math.ceil(2 * p.a / d), 8), 400) for p in patches]  # strips of the element
+    ny = [min(max(math.ceil(2 * p.b / d), 8), 400) for p in patches]  # size, per patch
     scales = (1.0, 1.0 + _SLOPE_STEP) if slopes else (1.0,)
     grow = [f ** (1.0 / 3.0) for f in scales]
     totals = fastsim.solve_batch([p.a * g for g in grow for p in patches],
@@ -328,14 +328,15 @@ def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactS
                                  [p.normal_force * f for f in scales for p in patches],
                                  np.array([p.creepage for _f in scales for p in patches]),
                                  settings.mu, [p.speed for _f in scales for p in patches],
-                                 material.G, material.nu, nx=nx, ny=ny)
+                                 material.G, material.nu, nx=nx * len(scales),
+                                 ny=ny * len(scales))
     if slopes:
         for p, base, more in zip(patches, totals[:len(patches)], totals[len(patches):]):
             p.fs_slope = float(more[1] - base[1]) / (_SLOPE_STEP * p.normal_force)
-    for p, (fx, fy, mz, _power, n_con, n_adh) in zip(patches, totals):
+    for p, (fx, fy, mz, _power, n_con, n_adh), nx_p, ny_p in zip(patches, totals, nx, ny):
         p.fx, p.fs, p.mn = float(fx), float(fy), float(mz)
         # element counts on the case's element size, as CONTACT counts them
-        cell = (2 * p.a / nx) * (2 * p.b / ny)
+        cell = (2 * p.a / nx_p) * (2 * p.b / ny_p)
         p.n_contact = int(round(n_con * cell / d ** 2))
         p.n_adhesion = int(round(n_adh * cell / d ** 2))
 

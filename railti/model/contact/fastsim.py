@@ -141,11 +141,12 @@ def solve(hertz: HertzSolution, creepage, mu: float, speed: float, G: float, nu:
 
 
 def solve_batch(a, b, normal_force, creepage, mu, speed, G: float, nu: float, *,
-                nx: int = 20, ny: int = 20, scale: tuple[float, float] = (1.0, 1.0),
+                nx=20, ny=20, scale: tuple[float, float] = (1.0, 1.0),
                 bound: str = "parabolic", flexibility: str = "three") -> np.ndarray:
     """FASTSIM for many patches in one kernel launch.
 
-    a, b, normal_force, mu, speed: (n,) arrays or scalars; creepage (n, 3). Returns (n, 6):
+    a, b, normal_force, mu, speed: (n,) arrays or scalars; creepage (n, 3); nx, ny: the grid
+    (elements along x and y) of every patch, or one per patch (n,). Returns (n, 6):
     fx [N], fy [N], mz [N m], frictional power [W], n_contact, n_adhesion. The parameter rows
     are written straight into the kernel's reusable packed buffer (no per-call allocation
     but the result).
@@ -153,4 +154,5 @@ def solve_batch(a, b, normal_force, creepage, mu, speed, G: float, nu: float, *,
     creepage, n = _batch_size(creepage)
     buf = packed_buffer(n)
     _fill_rows(buf, a, b, normal_force, creepage, mu, speed, G, nu, scale, bound, flexibility)
-    return run_packed(buf, int(nx), int(ny))[:, :6].copy()
+    return run_packed(buf, np.asarray(nx, dtype=np.int64), np.asarray(ny, dtype=np.int64)
+                      )[:, :6].copy()

@@ -31,6 +31,7 @@ t = logit(e²) so that both nearly circular and very slender ellipses keep full 
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -84,14 +85,56 @@ def _logit_to_m(t: float) -> tuple[float, float]:
 
 
 def _eccentricity(A: float, B: float) -> tuple[float, float]:
-    """(m, g²) = (e², (short/long)²) of the Hertz ellipse for curvatures A, B > 0."""
+    """(m, g²) = (e², (short/long)²) of the Hertz ellipse for curvatures A, B > 0: the root
+    t = logit(m) of A_s/A_l(t) = max(A, B)/min(A, B), by secant steps from the interpolated
+    table of :func:`_start_table` (3–4 evaluations of the elliptic integrals) and by Brent's
+    method (:func:`_root_bracketed`) outside the table."""
     lo, hi = min(A, B), max(A, B)
     target = hi / lo
     if target == 1.0:
         return 0.0, 1.0
+    v = math.log(math.log(target))
+    v_grid, t_grid = _start_table()
+    if not v_grid[0] < v < v_grid[-1]:
+        return _logit_to_m(_root_bracketed(target))
+    k = bisect.bisect_right(v_grid, v) - 1
+    w = (v - v_grid[k]) / (v_grid[k + 1] - v_grid[k])
+    t = (1.0 - w) * t_grid[k] + w * t_grid[k + 1]
     f = lambda t: _curvature_ratio(*_logit_to_m(t)) - target  # noqa: E731
-    # bracket round the estimate of Brewe & Hamrock (1977), long/short ≈ 1.0339 ratio^0.636
-    # (a few % off), widened until it holds the root
+    t_prev, f_prev = t + 1e-4, f(t + 1e-4)
+    ft = f(t)
+    for _ in range(20):
+        if ft == 0.0 or ft == f_prev:
+            break
+        step = ft * (t - t_prev) / (ft - f_prev)
+        t_prev, f_prev = t, ft
+        t -= step
+        if abs(step) <= 1e-14 + 4.0 * np.finfo(float).eps * abs(t):
+            break  # Brent's tolerance below (xtol, rtol)
+        ft = f(t)
+    else:
+        return _logit_to_m(_root_bracketed(target))
+    return _logit_to_m(t)
+
+
+_START_TABLE: list = []
+
+
+def _start_table() -> tuple[list[float], list[float]]:
+    """Nodes v = ln ln(ratio) (ratio 1.01 … 10⁶) and the roots t there, solved once by
+    :func:`_root_bracketed`; t(v) is smooth and nearly linear, so linear interpolation starts
+    the secant iteration within ~1e-4."""
+    if not _START_TABLE:
+        v = np.linspace(math.log(math.log(1.01)), math.log(math.log(1e6)), 161).tolist()
+        _START_TABLE.extend((v, [_root_bracketed(math.exp(math.exp(x))) for x in v]))
+    return _START_TABLE[0], _START_TABLE[1]
+
+
+def _root_bracketed(target: float) -> float:
+    """t = logit(e²) with A_s/A_l = target > 1 by Brent's method in a bracket round the
+    estimate of Brewe & Hamrock (1977), long/short ≈ 1.0339 ratio^0.636 (a few % off),
+    widened until it holds the root; −inf for a ratio too close to 1 to resolve."""
+    f = lambda t: _curvature_ratio(*_logit_to_m(t)) - target  # noqa: E731
     g2 = min(1.0339 * target ** 0.636, 1e150) ** -2.0
     centre = math.log(max(1.0 - g2, 1e-300) / g2) if g2 < 1.0 else -10.0
     left, right, width = centre - 0.25, centre + 0.25, 0.5
@@ -99,15 +142,14 @@ def _eccentricity(A: float, B: float) -> tuple[float, float]:
         left -= width
         width *= 2.0
         if left < -1400:
-            return 0.0, 1.0
+            return -math.inf
     width = 0.5
     while f(right) < 0.0:
         right += width
         width *= 2.0
         if right > 1400:
             raise InputError(f"Hertz: curvature ratio {target:g} is too extreme")
-    t = optimize.brentq(f, left, right, xtol=1e-14, rtol=4 * np.finfo(float).eps, maxiter=300)
-    return _logit_to_m(t)
+    return optimize.brentq(f, left, right, xtol=1e-14, rtol=4 * np.finfo(float).eps, maxiter=300)
 
 
 def axis_ratio_from_curvatures(A: float, B: float) -> float:
