@@ -122,9 +122,12 @@ def _slice(params: ti.template(), job: int, rail: ti.template(), R: float, yw: f
     nr = ti.cast(params[job, 16], ti.i32)
     y_lat = c11 * (b + yw) + lateral - y_rail
     converged = False
+    z, z1, z2, y_eval = 0.0, 0.0, 0.0, 0.0  # the rail at the last evaluation
     for _it in range(_MAX_ITER):
         Rc, Rs = R * ct, R * st
-        _z, z1, z2, on_rail, kr = _spline(rail, nr, c10 * Rs - c12 * Rc + y_lat, kr)
+        y_eval = c10 * Rs - c12 * Rc + y_lat
+        on_rail = False
+        z, z1, z2, on_rail, kr = _spline(rail, nr, y_eval, kr)
         if not on_rail:
             break
         n1, n2 = -z1, -z2  # N', N'' of the rail height N = −z_r
@@ -151,9 +154,17 @@ def _slice(params: ti.template(), job: int, rail: ti.template(), R: float, yw: f
     gap, slope = ti.math.nan, ti.math.nan
     found = False
     if converged:
-        z_r, z1_r, _z2, on_rail, kr = _spline(rail, nr, y_r, kr)
-        if on_rail:
-            gap, slope, found = zp + z_r, z1_r, True
+        # the rail at the final point: the last evaluation's cubic re-expanded (exact within
+        # its interval; the last step moved the point by < 1e-9 rad), else evaluated anew
+        d = y_r - y_eval
+        if y_r >= rail[kr, 0] and y_r <= rail[kr + 1, 0]:
+            c0 = rail[kr, 1]
+            gap = zp + z + d * (z1 + d * (0.5 * z2 + d * c0))
+            slope, found = z1 + d * (z2 + 3.0 * c0 * d), True
+        else:
+            z_r, z1_r, _z2, on_rail, kr = _spline(rail, nr, y_r, kr)
+            if on_rail:
+                gap, slope, found = zp + z_r, z1_r, True
     return found, th, ct, st, x, y, y_r, gap, slope, kr
 
 
@@ -294,9 +305,11 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                 ok, th, ct, st, x, y, y_r, gap, slope, kr = _slice(
                     params, job, rail, params[job, 12] + zw, yw, th, ct, st, kr)
             if ok:
-                norm = ti.sqrt(ct * ct + st * st)  # no drift of |(cos, sin)| over a sweep
                 t1, t2, t3, run = th, t1, t2, ti.min(run + 1, 3)
-                c_last, s_last = ct / norm, st / norm
+                # one Newton step's rotation leaves |(cos, sin)| within ~1e-16 of 1 (second-order
+                # update); renormalised to first order: no drift over a sweep
+                norm = 1.5 - 0.5 * (ct * ct + st * st)
+                c_last, s_last = ct * norm, st * norm
             else:
                 run = ti.min(run, 1)  # the next slice starts from the last point, unextrapolated
             theta[job, s] = th
