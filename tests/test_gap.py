@@ -227,4 +227,19 @@ def test_relaunch_equals_the_plain_kernel_call(track):
             else:
                 assert np.all(plain[3] >= 0) == np.all(fast[3] >= 0)
                 np.testing.assert_allclose(plain[0], fast[0], rtol=0, atol=1e-11)
+    # the launcher re-sets only arguments that are not the previous call's objects: other
+    # tables, then the first ones again (one of them changed in place: seen by the kernel)
+    rows = kernel_row(track, pose, _rail_grid(p, 12))[None]
+    first = kgap.gap_from_rail(rows, tables)[0]
+    irregular = _tables(track, irregular=True)
+    assert not np.array_equal(kgap.gap_from_rail(rows, irregular)[0], first)
+    assert np.array_equal(kgap.gap_from_rail(rows, tables)[0], first)
+    # the wheel profile 1 µm larger: h 1 µm smaller, to 1e-6·θ²/2 < 1e-8 m (θ < 0.1 rad between
+    # the wheel radius and the rail normal on this tread grid)
+    tables[0][..., 0] += 1e-6
+    try:
+        changed = kgap.gap_from_rail(rows, tables)[0]
+    finally:
+        tables[0][..., 0] -= 1e-6
+    np.testing.assert_allclose(changed, first - 1e-6, rtol=0, atol=1e-8)
     assert kgap._LAUNCH[kgap._FROM_RAIL, serial].bound  # the captured path ran (Taichi 1.7.4 internals)

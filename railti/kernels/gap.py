@@ -27,17 +27,24 @@ Outputs (P, nx_max, ny_max[, k]): h [m], the unit normal (rail normal for h_r, w
 for h_w, rail coordinates), the partner point (α, y_w) for h_r or (x_r, y_r) for h_w, and the
 Newton iteration count k (k + 1 evaluations of the residual; negative when not converged).
 
-One launch covers every grid point of every patch. The outer loop over (patch, column j)
-runs in parallel; along a column (x for h_r, α for h_w) the point is serial, started from the
-cubic extrapolation of the last four solutions. Since the surfaces are nearly cylindrical in
-that direction, the start usually meets the tolerance at once (k = 0: one evaluation and one
-Newton step, kept), the profile table of the column is read once, and cos/sin α follow by
-rotations instead of trigonometric calls.
+One launch covers every grid point of every patch. The columns (patch, column j) are dealt in
+blocks of consecutive columns to a few tasks per thread that run in parallel; along a column
+(x for h_r, α for h_w) the points are serial, each started from the cubic extrapolation of the
+last four solutions. Since the surfaces are nearly cylindrical in that direction, the start
+usually meets the tolerance at once (k = 0: one evaluation and one step, kept), the profile
+table of the column is read once, and cos/sin α follow by rotations instead of trigonometric
+calls. For h_r such a warm point costs one evaluation of the residual at its start, a chord
+step with the previous point's inverse Jacobian and that inverse at this point (for the next);
+the wheel profile's table interval is kept as a cubic in y_d. The first rows of an h_r column
+start from the solutions of the previous columns at the same row (cubic across the columns);
+the first column of a task, and points after a failure, start cold (the wheel point in the
+direction of the rail point from the axle). A point that misses the tolerance at its start
+takes the damped Newton iteration with the exact Jacobian.
 """
 
 import numpy as np
 
-from railti.kernels import Relaunch, runtime, thread_count
+from railti.kernels import Relaunch, _capture, runtime, thread_count
 
 ti = runtime()
 
@@ -47,7 +54,8 @@ _MAX_STEP = 2e-3         # m, Newton step limit along the normal and the profile
 _MAX_STEP_ALPHA = 1e-2   # rad, Newton step limit round the wheel (4.6 mm at r = 0.46 m)
 # Taichi 1.7.4's CPU range-for hands out blocks of 512 iterations to its threads (measured: a
 # loop of <= 512 iterations runs on one thread whatever block_dim says), so the kernel's
-# parallel loop has _TASK_ITERATIONS lanes per task and a few tasks per thread
+# parallel loop has _TASK_ITERATIONS lanes per task (the first one works, the others are idle)
+# and a few tasks per thread (1, 2, 4 and 8 per thread measured alike on 2 threads)
 _TASK_ITERATIONS = 512
 _TASKS_PER_THREAD = 2
 
@@ -152,6 +160,16 @@ def _wheel_radius(wheel_tab: ti.template(), wheel_meta: ti.template(), wheel_irr
 
 
 @ti.func
+def _rotate_small(c: float, s: float, d: float):
+    """(cos, sin) of α + d from those of α for |d| < 1e-3 rad, by the Taylor series of the
+    rotation (truncation < 1e-21)."""
+    d2 = d * d
+    cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0))
+    sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0)))
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@ti.func
 def _rotate(c: float, s: float, d: float):
     """(cos, sin) of α + d from those of α: the rotation by d, by its Taylor series for the
     small steps of a Newton iteration (|d| < 1e-3 rad: truncation < 1e-21), else by cos/sin."""
@@ -163,14 +181,6 @@ def _rotate(c: float, s: float, d: float):
     else:
         cd, sd = ti.cos(d), ti.sin(d)
     return c * cd - s * sd, s * cd + c * sd
-
-
-@ti.func
-def _solve3(a, b, c, r):
-    """x with [a b c] x = r (columns a, b, c) by Cramer's rule."""
-    bc = b.cross(c)
-    det = a.dot(bc)
-    return ti.Vector([r.dot(bc), a.dot(r.cross(c)), a.dot(b.cross(r))], dt=ti.f64) / det
 
 
 @ti.func
@@ -247,6 +257,24 @@ def _store(out: ti.template(), iters: ti.template(), m: int, k: int, h: float, n
     iters[k] = it
 
 
+@ti.func
+def _from_columns(out: ti.template(), m: int, k: int, b: float, across: int):
+    """(α, y_d, h) at output point k extrapolated from the solutions at the ``across`` (1–4)
+    points before it in the output order (the previous columns of its row), read back from the
+    h_r outputs (m points in all)."""
+    Q = ti.Matrix.zero(ti.f64, 4, 3)
+    for c in ti.static(range(4)):
+        if c < across:
+            kk = k - c - 1
+            Q[c, 0] = out[4 * m + 2 * kk]
+            Q[c, 1] = out[4 * m + 2 * kk + 1] + b
+            Q[c, 2] = out[kk]
+    return _extrapolate(ti.Vector([Q[0, 0], Q[0, 1], Q[0, 2]], dt=ti.f64),
+                        ti.Vector([Q[1, 0], Q[1, 1], Q[1, 2]], dt=ti.f64),
+                        ti.Vector([Q[2, 0], Q[2, 1], Q[2, 2]], dt=ti.f64),
+                        ti.Vector([Q[3, 0], Q[3, 1], Q[3, 2]], dt=ti.f64), across)
+
+
 @ti.kernel
 def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
          nx_max: ti.i32, ny_max: ti.i32,
@@ -260,10 +288,13 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
          rail_irr_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
          out: ti.types.ndarray(dtype=ti.f64, ndim=1),
          iters: ti.types.ndarray(dtype=ti.i32, ndim=1)):
-    """h_r (mode _FROM_RAIL) or h_w (_FROM_WHEEL). One task per grid column (patch p, column
-    j: fixed y or y_w), serial along x or α: there the surfaces are nearly cylindrical, so the
-    solutions of the previous points, extrapolated, start the next one within the tolerance
-    or one Newton step of it, and the profile tables are read once per column."""
+    """h_r (mode _FROM_RAIL) or h_w (_FROM_WHEEL) into the flat outputs ``out`` (6 m) and
+    ``iters`` (m), m = P·nx_max·ny_max points (see :func:`_store`). ``serial`` (template):
+    one thread, no thread pool; ``tasks`` blocks of consecutive grid columns (patch p, column
+    j: fixed y or y_w), each column serial along x or α: there the surfaces are nearly
+    cylindrical, so the solutions of the previous points, extrapolated, start the next one
+    within the tolerance or one Newton step of it, and the profile tables are read once per
+    column."""
     P = params.shape[0]
     m = P * nx_max * ny_max  # grid points of the outputs, padding included
     stride = tasks * _TASK_ITERATIONS
@@ -306,20 +337,24 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                     nl = Ct @ n
                     base = Ct @ (ti.Vector([0.0, v, -z], dt=ti.f64) - g)
                     ex = ti.Vector([Ct[0, 0], Ct[1, 0], Ct[2, 0]], dt=ti.f64)
+                    ez = ti.Vector([Ct[0, 2], Ct[1, 2], Ct[2, 2]], dt=ti.f64)
                     inv_dyw = 1.0 / wheel_meta[tw, 1]
                     # the wheel profile's table interval last used, as a cubic in y_d − lo
                     lo, hi, c0, c1, c2, c3 = 1.0e30, -1.0e30, 0.0, 0.0, 0.0, 0.0
                     q0 = ti.Vector([0.0, 0.0, 0.0], dt=ti.f64)  # (α, y_d, h) of the last solutions
                     q1, q2, q3 = q0, q0, q0
-                    # (cos, sin) of alpha_c; the angle α itself moves on, and (cos, sin) follow by
-                    # one rotation at the next evaluation
+                    # (cos, sin) of alpha_c, the angle of the last evaluation; α itself moves on
+                    # by the step taken after it, and (cos, sin) follow at the next evaluation
                     alpha, alpha_c, ca, sa, yd, dist = 0.0, 0.0, 1.0, 0.0, 0.0, 0.0
-                    # inverse Jacobian at the previous point (valid when that point converged)
+                    # inverse Jacobian at the last evaluation (of a converged point)
                     M = ti.Matrix.zero(ti.f64, 3, 3)
-                    # earlier columns of this patch solved by this lane, and the rotation state at
-                    # row 0 of the last one
+                    # earlier columns of this patch solved by this lane (their solutions start the
+                    # first rows of this one)
                     back = ti.min(j, column - first, 4)
-                    for i in range(nx):
+                    i = 0
+                    while i < nx:
+                        # a point of the first rows, or one whose warm start missed the
+                        # tolerance: a start, then the damped Newton iteration
                         k_out = (p * nx_max + i) * ny_max + j
                         x = u0 + (i + 0.5) * du
                         xl = base + x * ex
@@ -327,7 +362,7 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                             irr, gx, gy = _bilinear(rail_irr, rail_irr_meta, tr, x, v)
                             n = ti.Vector([-gx, dz - gy, 1.0], dt=ti.f64).normalized()
                             nl = Ct @ n
-                            xl += irr * ti.Vector([Ct[0, 2], Ct[1, 2], Ct[2, 2]], dt=ti.f64)
+                            xl += irr * ez
                         it = -1
                         k0 = 0
                         # solutions at this row in the previous columns (the same patch)
@@ -340,22 +375,14 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                         if across > known:
                             # the first rows of a column: from the previous columns at this row
                             # rather than from fewer points along the column
-                            Q = ti.Matrix.zero(ti.f64, 4, 3)
-                            for c in ti.static(range(4)):
-                                if c < across:
-                                    kk = k_out - c - 1
-                                    Q[c, 0] = out[4 * m + 2 * kk]
-                                    Q[c, 1] = out[4 * m + 2 * kk + 1] + b
-                                    Q[c, 2] = out[kk]
-                            e = _extrapolate(ti.Vector([Q[0, 0], Q[0, 1], Q[0, 2]], dt=ti.f64),
-                                             ti.Vector([Q[1, 0], Q[1, 1], Q[1, 2]], dt=ti.f64),
-                                             ti.Vector([Q[2, 0], Q[2, 1], Q[2, 2]], dt=ti.f64),
-                                             ti.Vector([Q[3, 0], Q[3, 1], Q[3, 2]], dt=ti.f64),
-                                             across)
+                            e = _from_columns(out, m, k_out, b, across)
                             alpha, yd, dist = e[0], e[1], e[2]
                             if i == 0:
                                 alpha_c, ca, sa = alpha0_c, ca0, sa0
-                        elif known == 0:
+                        elif known > 0:
+                            e = _extrapolate(q0, q1, q2, q3, known)
+                            alpha, yd, dist = e[0], e[1], e[2]
+                        else:
                             # the wheel point in the direction of the rail point from the axle
                             alpha = ti.atan2(xl[2], xl[0])
                             yd = xl[1]
@@ -365,42 +392,6 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                                 ca, sa = ti.cos(alpha), ti.sin(alpha)
                             else:
                                 k0 = max_iter  # beyond the wheel profile (a column off the rail)
-                        if known > 0:
-                            if across <= known:
-                                e = _extrapolate(q0, q1, q2, q3, known)
-                                alpha, yd, dist = e[0], e[1], e[2]
-                            # warm start: one evaluation and a chord step with the previous
-                            # point's inverse Jacobian (it differs by ~dα ≈ 5e-4 relative, so
-                            # the step leaves ~5e-4 |f| < 1e-14 m); the full Newton iteration
-                            # below only when the start misses the tolerance
-                            ca, sa = _rotate(ca, sa, alpha - alpha_c)
-                            alpha_c = alpha
-                            if yd < lo or yd > hi:
-                                lo, hi, c0, c1, c2, c3 = _interval(wheel_tab, wheel_meta, tw,
-                                                                   yd - b, inv_dyw)
-                                lo += b
-                                hi += b
-                            if lo > hi:
-                                k0 = max_iter  # beyond the wheel profile
-                            else:
-                                tau = yd - lo
-                                R = r0 + c0 + tau * (c1 + tau * (c2 + tau * c3))
-                                Ry = c1 + tau * (2.0 * c2 + 3.0 * tau * c3)
-                                Ra = 0.0
-                                if wheel_irregular != 0:
-                                    irr, Ra = _periodic(wheel_irr, tw, alpha)
-                                    R += irr
-                                f = xl + dist * nl - ti.Vector([R * ca, yd, R * sa], dt=ti.f64)
-                                d = M @ (-f)
-                                dist += ti.math.clamp(d[0], -_MAX_STEP, _MAX_STEP)
-                                alpha += ti.math.clamp(d[1], -_MAX_STEP_ALPHA, _MAX_STEP_ALPHA)
-                                yd += ti.math.clamp(d[2], -_MAX_STEP, _MAX_STEP)
-                                t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
-                                t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
-                                M = _inverse3(nl, -t_alpha, -t_y)
-                                if f.norm_sqr() < tol2:
-                                    it = 0
-                                    k0 = max_iter
                         for k in range(k0, max_iter):
                             ca, sa = _rotate(ca, sa, alpha - alpha_c)
                             alpha_c = alpha
@@ -431,6 +422,53 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                         else:
                             known = 0
                         _store(out, iters, m, k_out, dist, n, alpha, yd - b, it)
+                        i += 1
+                        # warm points: the cubic extrapolation along the column, one evaluation
+                        # and, if it meets the tolerance, a chord step with the inverse Jacobian
+                        # of the previous point (it differs by ~dα ≈ 5e-4 relative, so the step
+                        # leaves ~5e-4 |f| < 1e-14 m), kept; a tight loop without calls, left at
+                        # the first point that needs more (the loop above takes it)
+                        while known == 4 and i < nx:
+                            x = u0 + (i + 0.5) * du
+                            xl = base + x * ex
+                            if rough:
+                                irr, gx, gy = _bilinear(rail_irr, rail_irr_meta, tr, x, v)
+                                n = ti.Vector([-gx, dz - gy, 1.0], dt=ti.f64).normalized()
+                                nl = Ct @ n
+                                xl += irr * ez
+                            e = _extrapolate(q0, q1, q2, q3, 4)
+                            step = e[0] - alpha_c
+                            if ti.abs(step) >= 1.0e-3:
+                                break
+                            if e[1] < lo or e[1] > hi:
+                                lo, hi, c0, c1, c2, c3 = _interval(wheel_tab, wheel_meta, tw,
+                                                                   e[1] - b, inv_dyw)
+                                lo += b
+                                hi += b
+                                if lo > hi:
+                                    break  # beyond the wheel profile
+                            ca_e, sa_e = _rotate_small(ca, sa, step)
+                            tau = e[1] - lo
+                            R = r0 + c0 + tau * (c1 + tau * (c2 + tau * c3))
+                            Ry = c1 + tau * (2.0 * c2 + 3.0 * tau * c3)
+                            Ra = 0.0
+                            if wheel_irregular != 0:
+                                irr_w, Ra = _periodic(wheel_irr, tw, e[0])
+                                R += irr_w
+                            f = xl + e[2] * nl - ti.Vector([R * ca_e, e[1], R * sa_e], dt=ti.f64)
+                            if f.norm_sqr() >= tol2:
+                                break
+                            d = M @ (-f)
+                            alpha, yd, dist = e[0] + d[1], e[1] + d[2], e[2] + d[0]
+                            alpha_c, ca, sa = e[0], ca_e, sa_e
+                            t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
+                            t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
+                            M = _inverse3(nl, -t_alpha, -t_y)
+                            q3, q2, q1 = q2, q1, q0
+                            q0 = ti.Vector([alpha, yd, dist], dt=ti.f64)
+                            _store(out, iters, m, (p * nx_max + i) * ny_max + j, dist, n, alpha,
+                                   yd - b, 0)
+                            i += 1
                 else:
                     # Eq. 9-10: along the wheel normal at (α, y_d) to the rail; y_d fixed per column,
                     # α stepping by dα (cos/sin by rotation)
@@ -483,7 +521,7 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
 
 def _irregular(tables) -> int:
     """1 when any wheel table has out-of-roundness (a nonzero periodic table), else 0."""
-    return int(np.any(tables[2]))
+    return int(tables[2].any())
 
 
 def _outputs(params: np.ndarray):
@@ -499,8 +537,46 @@ def _outputs(params: np.ndarray):
     return (nx, ny, flat, iters), views
 
 
+class _Relaunch(Relaunch):
+    """:class:`railti.kernels.Relaunch` that sets into the kept launch context only the
+    arguments that are not the very objects of the previous call with that signature: the
+    seven tables are usually the same arrays call after call, and setting an array costs
+    ≈ 2.4 µs of Python (its address, then the context call), ~17 µs per launch here. The
+    launcher holds references to the last arguments (so an unchanged object has an unchanged
+    address; an array resized in place with ``refcheck=False`` would defeat this)."""
+
+    def __call__(self, *args) -> None:
+        signature = tuple((a.dtype.num, a.ndim) if isinstance(a, np.ndarray)
+                          and a.flags.c_contiguous else type(a) for a in args)
+        entry = self._entries.get(signature, False)
+        if entry is False:
+            self.kernel(*self.templates, *args)
+            if np.ndarray not in signature:
+                captured = _capture(self.kernel, self.templates + args)
+                self._entries[signature] = None if captured is None \
+                    else (*captured, [None] * len(args))
+            return
+        if entry is None:
+            self.kernel(*self.templates, *args)
+            return
+        compiled, ctx, launch, last = entry
+        for i, a in enumerate(args):
+            if a is last[i]:
+                continue
+            if isinstance(a, np.ndarray):
+                ctx.set_arg_external_array_with_shape((i,), a.__array_interface__["data"][0],
+                                                      a.nbytes, a.shape, 0)
+            elif isinstance(a, (int, np.integer)):
+                ctx.set_arg_int((i,), int(a))
+            else:
+                ctx.set_arg_float((i,), float(a))
+            last[i] = a
+        launch(compiled, ctx)
+        self.bound = True
+
+
 # (mode, serial): one thread runs a serial kernel, whose launch skips the thread pool (~50 µs)
-_LAUNCH = {(mode, serial): Relaunch(_gap, mode, serial)
+_LAUNCH = {(mode, serial): _Relaunch(_gap, mode, serial)
            for mode in (_FROM_RAIL, _FROM_WHEEL) for serial in (False, True)}
 
 
