@@ -33,12 +33,12 @@ blocks of consecutive columns to a few tasks per thread that run in parallel; al
 last four solutions. Since the surfaces are nearly cylindrical in that direction, the start
 usually meets the tolerance at once (k = 0: one evaluation and one step, kept), the profile
 table of the column is read once, and cos/sin α follow by rotations instead of trigonometric
-calls. For h_r such a warm point costs one evaluation of the residual at its start, a chord
-step with the previous point's inverse Jacobian and that inverse at this point (for the next);
-the wheel profile's table interval is kept as a cubic in y_d. The first rows of an h_r column
-start from the solutions of the previous columns at the same row (cubic across the columns);
-the first column of a task, and points after a failure, start cold (the wheel point in the
-direction of the rail point from the axle). A point that misses the tolerance at its start
+calls. For h_r such a warm point costs one evaluation of the residual at its start and a
+chord step with the inverse Jacobian of a point at most four rows back (refreshed every fourth
+row); the wheel profile's table interval is kept as a cubic in y_d. The first rows of an h_r
+column, and points after a failure, start from the solutions of the previous columns at the
+same row (cubic across the columns) where the task solved them, else cold (the wheel point in
+the direction of the rail point from the axle). A point that misses the tolerance at its start
 takes the damped Newton iteration with the exact Jacobian.
 """
 
@@ -162,10 +162,11 @@ def _wheel_radius(wheel_tab: ti.template(), wheel_meta: ti.template(), wheel_irr
 @ti.func
 def _rotate_small(c: float, s: float, d: float):
     """(cos, sin) of α + d from those of α for |d| < 1e-3 rad, by the Taylor series of the
-    rotation (truncation < 1e-21)."""
+    rotation: cos d to d⁴ (truncation < 1.4e-21), sin d to d³ (d⁵/120 < 8.4e-18 per
+    rotation, a phase error; the length of (cos, sin) changes by d⁶/72 < 1.4e-20)."""
     d2 = d * d
     cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0))
-    sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0)))
+    sd = d - d * d2 * (1.0 / 6.0)
     return c * cd - s * sd, s * cd + c * sd
 
 
@@ -425,9 +426,9 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                         i += 1
                         # warm points: the cubic extrapolation along the column, one evaluation
                         # and, if it meets the tolerance, a chord step with the inverse Jacobian
-                        # of the previous point (it differs by ~dα ≈ 5e-4 relative, so the step
-                        # leaves ~5e-4 |f| < 1e-14 m), kept; a tight loop without calls, left at
-                        # the first point that needs more (the loop above takes it)
+                        # of a point at most 4 rows back (it differs by ≲ 4 dα ≈ 2e-3 relative, so
+                        # the step leaves ≲ 2e-3 |f|, ~1e-16 m), kept; a tight loop without calls,
+                        # left at the first point that needs more (the loop above takes it)
                         while known == 4 and i < nx:
                             x = u0 + (i + 0.5) * du
                             xl = base + x * ex
@@ -450,7 +451,6 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                             ca_e, sa_e = _rotate_small(ca, sa, step)
                             tau = e[1] - lo
                             R = r0 + c0 + tau * (c1 + tau * (c2 + tau * c3))
-                            Ry = c1 + tau * (2.0 * c2 + 3.0 * tau * c3)
                             Ra = 0.0
                             if wheel_irregular != 0:
                                 irr_w, Ra = _periodic(wheel_irr, tw, e[0])
@@ -461,9 +461,12 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                             d = M @ (-f)
                             alpha, yd, dist = e[0] + d[1], e[1] + d[2], e[2] + d[0]
                             alpha_c, ca, sa = e[0], ca_e, sa_e
-                            t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
-                            t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
-                            M = _inverse3(nl, -t_alpha, -t_y)
+                            if i % 4 == 0:
+                                # the inverse Jacobian for the next chord steps, at this point
+                                Ry = c1 + tau * (2.0 * c2 + 3.0 * tau * c3)
+                                t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
+                                t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
+                                M = _inverse3(nl, -t_alpha, -t_y)
                             q3, q2, q1 = q2, q1, q0
                             q0 = ti.Vector([alpha, yd, dist], dt=ti.f64)
                             _store(out, iters, m, (p * nx_max + i) * ny_max + j, dist, n, alpha,
