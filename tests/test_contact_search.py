@@ -10,7 +10,10 @@ from railti.model import wheel_rail as wr
 from railti.model.profiles import Profile
 
 POSES = [wr.Pose(lat, 0.0, roll, yaw) for lat in (-0.01, -0.005, 0.0, 0.0045, 0.009)
-         for yaw in (-0.02, 0.0, 0.012) for roll in (-0.002, 0.0, 0.001)]
+         for yaw in (-0.02, 0.0, 0.012) for roll in (-0.002, 0.0, 0.001)] + [
+    # flanging, yawed: the flange minimum lies next to slices without a locus point (its cut
+    # face), where a NaN test folded away by fast math once lost it
+    wr.Pose(lat, 0.0, 0.0, yaw) for lat in (-0.008, 0.008) for yaw in (-0.03, 0.03)]
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +40,7 @@ def _kernel_starts(locus):
         if found[s]:
             t1, t2, t3, run = locus.theta[s], t1, t2, min(run + 1, 3)
         else:
-            run = min(run, 1)
+            run = 0
     return starts
 
 
@@ -115,11 +118,12 @@ def test_both_wheels_in_one_launch_equal_single_searches(track):
         assert [p.gap0 for p in patches] == [p.gap0 for p in alone]
 
 
-@pytest.mark.parametrize("distance", [0.0, 4e-3])
+@pytest.mark.parametrize("distance", [0.0, 4e-3, 25e-3])
 def test_patches_equal_combine_and_creepages(track, distance):
     # ContactSearch.patches (compiled) against wheel_rail.combine + patch_creepages (NumPy,
-    # the reference) at the loaded vertical position of each pose, patches merged where their
-    # intervals lie within `distance` (0: Hertz; 4 mm: the exact solver's D_COMB): the same
+    # the reference) run on the same search's candidates and loci, at the loaded vertical
+    # position of each pose, patches merged where their intervals lie within `distance`
+    # (0: Hertz; 4 mm: the exact solver's D_COMB; 25 mm: tread and flange merged): the same
     # patches, intervals, reference points and creepages. The reference point's weighted sums
     # over a few hundred slices run in another order (NumPy sums pairwise), which moves the
     # mean by tens of roundings: 1e-14 m (of ~0.02 m), 1e-14 rad; creepages 1e-13.
@@ -130,8 +134,8 @@ def test_patches_equal_combine_and_creepages(track, distance):
     steel = Material.from_G_nu(8.2e10, 0.28)
     material = ContactMaterial.of(steel, steel)
     motion = wr.Motion(2.0, 4.3, 0.01, 0.0, 0.001, 0.02)
-    merged = 0
-    for pose in POSES[::2]:
+    merged = 0  # penetrating candidates that share a patch with another
+    for pose in POSES:
         search = wr.ContactSearch(track, [pose, pose.mirrored()])
         verticals = []
         for candidates in search.candidates:
@@ -146,7 +150,7 @@ def test_patches_equal_combine_and_creepages(track, distance):
                              distance)
             wr.patch_creepages(track, replace(side_pose, vertical=vertical), side_motion, ref)
             assert len(patches) == len(ref)
-            merged += len(candidates) > len(patches)
+            merged += sum(p.gap0 + vertical < 0 for p in candidates) - len(patches)
             for a, b in zip(patches, ref):
                 assert a.interval == pytest.approx(b.interval, abs=1e-15)
                 for name in ("penetration", "y_wheel", "y_rail", "theta", "rolling_radius"):
@@ -156,4 +160,5 @@ def test_patches_equal_combine_and_creepages(track, distance):
                 np.testing.assert_allclose(a.creepage, b.creepage, rtol=0, atol=1e-13)
                 assert a.speed == pytest.approx(b.speed, abs=1e-14)
                 assert (a.A, a.B, a.gap0) == (b.A, b.B, b.gap0)  # the kept candidate's data
-    assert merged > 0  # some candidates were merged (or out of contact)
+    # overlapping intervals merge at any distance (6 here); tread and flange only at 25 mm
+    assert merged >= (6 if distance < 0.01 else 7)

@@ -131,10 +131,10 @@ class Relaunch:
     for the gap kernel's 15 arguments). The first call of each argument signature (dtypes,
     dimensions, contiguity) goes through it (compiling, checking); later calls with that
     signature set the arguments into a kept launch context (addresses and shapes, ≈ 2 µs
-    each; an argument that is the very object of the last launch is not set again, so an
-    array must not be resized in place between launches) and launch. A non-contiguous
-    array, or a Taichi whose internals differ, takes the plain call. One thread, like all
-    launches (module rules)."""
+    each; an array that is the very object of the last launch, with its shape, is not set
+    again, so an array must not be resized in place between launches; a scalar is set as
+    the kernel declares it) and launch. A non-contiguous array, or a Taichi whose internals
+    differ, takes the plain call. One thread, like all launches (module rules)."""
 
     def __init__(self, kernel, *templates):
         self.kernel, self.templates = kernel, templates
@@ -152,22 +152,40 @@ class Relaunch:
             # (a non-contiguous array appears as its type: such calls stay plain)
             if np.ndarray not in signature:
                 captured = _capture(self.kernel, self.templates + args)
-                self._entries[signature] = captured and (*captured, [None] * len(args))
+                setters = _scalar_setters(self.kernel, len(self.templates), len(args))
+                self._entries[signature] = (captured and setters is not None) and \
+                    (*captured, setters, [None] * len(args))
             return
         if entry is None:
             self.kernel(*self.templates, *args)
             return
-        compiled, ctx, launch, last = entry
+        compiled, ctx, launch, setters, last = entry
         for i, a in enumerate(args):
-            if a is last[i]:
-                continue  # the same array (held in ``last``) or value as the last launch
             if isinstance(a, np.ndarray):
+                if last[i] is not None and a is last[i][0] and a.shape == last[i][1]:
+                    continue  # the very array of the last launch (held in ``last``)
                 ctx.set_arg_external_array_with_shape((i,), a.__array_interface__["data"][0],
                                                       a.nbytes, a.shape, 0)
-            elif isinstance(a, (int, np.integer)):
+                last[i] = (a, a.shape)
+            elif setters[i] == "int":
                 ctx.set_arg_int((i,), int(a))
             else:
                 ctx.set_arg_float((i,), float(a))
-            last[i] = a
         launch(compiled, ctx)
         self.bound = True
+
+
+def _scalar_setters(kernel, n_templates: int, n_args: int):
+    """Per argument after the templates: "int" or "float" for a scalar parameter (its declared
+    Taichi type, whatever Python type a call passes), None for an array; None in all where
+    this Taichi's internals differ."""
+    try:
+        from taichi.types import primitive_types
+
+        annotations = [a.annotation for a in kernel._primal.arguments][n_templates:]
+    except (AttributeError, ImportError):
+        return None
+    if len(annotations) != n_args:
+        return None
+    return ["int" if a in primitive_types.integer_types else
+            "float" if a in primitive_types.real_types else None for a in annotations]

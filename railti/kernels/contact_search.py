@@ -15,7 +15,7 @@ converge, has no locus point (gap NaN).
 With ``search`` set, the same launch then finds the potential contact points of the sampled
 locus as :func:`railti.model.wheel_rail.search_contacts` does: interior local minima of the
 gap (g_k <= g_k−1, g_k < g_k+1) within ``window`` of the deepest, each refined by a parabola
-through its samples, then by a parabola through the locus at ±1 µm, and solved there; per
+through its samples, then by a parabola through the locus at ± a stencil, and solved there; per
 point the data of a contact patch (``FOUND`` columns).
 
 Profiles are C² cubic splines z(y) in SciPy's piecewise-polynomial form, packed as rows
@@ -26,11 +26,13 @@ Per job (one wheel) a row of ``params`` (J, N_PARAMS): C row-major (0–8), late
 Y_rail (10), b (11), r0 (12), slices n (13), warm start (14: 1 = each slice from the previous
 slices' angles, extrapolated, for an ordered sweep; 0 = from the given ``theta``),
 wheel and rail spline interval counts (15, 16), search (17: 1 = find the contact points; the
-slices then form a uniform grid), window [m] (18).
+slices then form a uniform grid), window [m] (18), half-width [m] of the second parabolic
+fit's stencil (19).
 Arrays (J, n_max): ``y_w`` [m] the slices; ``theta`` [rad] in: starting angles (without warm
 start), out: the locus angles; ``out`` (J, n_max, 5): vertical gap at vertical = 0 [m] (NaN:
 no locus point), x, y of the point in the track frame [m], rail profile coordinate y_r [m],
-rail slope dz_r/dy at y_r [-]. ``found`` (J, MAX_FOUND, len(FOUND)) and ``count`` (J,) the
+rail slope dz_r/dy at y_r [-] (NaN without a locus point; θ, x, y, y_r are then those of the
+iteration's last angle, as in the NumPy reference). ``found`` (J, MAX_FOUND, len(FOUND)) and ``count`` (J,) the
 contact points (count may exceed MAX_FOUND: then only the first are stored).
 
 The jobs run one after another in one serial task: a sweep of a few thousand slices takes
@@ -43,7 +45,7 @@ from railti.kernels import Relaunch, runtime
 
 ti = runtime()
 
-N_PARAMS = 19
+N_PARAMS = 20
 N_OUT = 5
 MAX_FOUND = 16
 # columns of ``found``: wheel slice, rail coordinate, point (x, y, z) in the track frame [m],
@@ -54,7 +56,11 @@ FOUND = ("y_wheel", "y_rail", "x", "y", "z", "contact_angle", "rolling_radius", 
 _MAX_ITER = 30
 _MAX_STEP = 0.1    # rad
 _CONVERGED = 1e-9  # rad
-_STENCIL = 1e-6    # m, the second parabolic fit's half-width
+# Taichi compiles with fast math: the compiler may assume no NaN or inf, so a self-comparison
+# (g != g) is folded away and comparisons with inf are unreliable. The kernels test NaN with
+# ti.math.isnan and stand for "no contact" (+inf in the NumPy references) by a finite _FAR.
+_FAR = 1.0e30     # m
+_HUGE = 1.0e29    # m; anything from here up is "infinite"
 
 
 def pack_spline(x: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -187,9 +193,18 @@ def _parabola_min(y: float, h: float, g0: float, g1: float, g2: float) -> float:
     itself where that is not a finite minimum (as wheel_rail._parabola_min)."""
     curv = g0 - 2.0 * g1 + g2
     out = y
-    if curv > 0.0 and curv < ti.math.inf:
+    if curv > 0.0 and curv < _HUGE:
         out = y + 0.5 * h * (g0 - g2) / curv
     return out
+
+
+@ti.func
+def _grid_step(y_w: ti.template(), job: int, n: int) -> float:
+    """The spacing of job's uniform slice grid (1 for fewer than two slices)."""
+    step = 1.0
+    if n >= 2:
+        step = y_w[job, 1] - y_w[job, 0]
+    return step
 
 
 @ti.func
@@ -213,31 +228,29 @@ def _search(params: ti.template(), job: int, wheel: ti.template(), rail: ti.temp
             found: ti.template(), count: ti.template()):
     """The potential contact points of job's sampled locus (module docstring)."""
     n = ti.cast(params[job, 13], ti.i32)
-    y0, step = y_w[job, 0], y_w[job, 1] - y_w[job, 0]
-    deepest = ti.math.inf
+    y0, step = y_w[job, 0], _grid_step(y_w, job, n)
+    stencil = params[job, 19]
+    deepest = _FAR
     for s in range(n):
-        g = out[job, s, 0]
-        if g == g:
-            deepest = ti.min(deepest, g)
+        deepest = ti.min(deepest, _overlap(out, job, s, 0.0))
     m = 0
     for k in range(1, n - 1):
-        g0, g1, g2 = out[job, k - 1, 0], out[job, k, 0], out[job, k + 1, 0]
-        g0 = ti.math.inf if g0 != g0 else g0
-        g2 = ti.math.inf if g2 != g2 else g2
-        if g1 == g1 and g1 <= g0 and g1 < g2 and g1 <= deepest + params[job, 18]:
+        g0, g1, g2 = (_overlap(out, job, k - 1, 0.0), _overlap(out, job, k, 0.0),
+                      _overlap(out, job, k + 1, 0.0))
+        if g1 < _HUGE and g1 <= g0 and g1 < g2 and g1 <= deepest + params[job, 18]:
             if m < MAX_FOUND:
                 y1 = _parabola_min(y_w[job, k], step, g0, g1, g2)
-                ok_m, _t, _x, _y, _yr, gm = _point(params, job, wheel, rail, y1 - _STENCIL,
+                ok_m, _t, _x, _y, _yr, gm = _point(params, job, wheel, rail, y1 - stencil,
                                                    _sampled_theta(theta, job, n, y0, step,
-                                                                  y1 - _STENCIL))
+                                                                  y1 - stencil))
                 ok_c, _t, _x, _y, _yr, gc = _point(params, job, wheel, rail, y1,
                                                    _sampled_theta(theta, job, n, y0, step, y1))
-                ok_p, _t, _x, _y, _yr, gp = _point(params, job, wheel, rail, y1 + _STENCIL,
+                ok_p, _t, _x, _y, _yr, gp = _point(params, job, wheel, rail, y1 + stencil,
                                                    _sampled_theta(theta, job, n, y0, step,
-                                                                  y1 + _STENCIL))
+                                                                  y1 + stencil))
                 y2 = y1
                 if ok_m and ok_c and ok_p:
-                    y2 = _parabola_min(y1, _STENCIL, gm, gc, gp)
+                    y2 = _parabola_min(y1, stencil, gm, gc, gp)
                 ok, th, x, y, y_r, gap = _point(params, job, wheel, rail, y2,
                                                 _sampled_theta(theta, job, n, y0, step, y2))
                 _patch(params, job, wheel, rail, found, m, ok, y2, th, x, y, y_r, gap)
@@ -283,8 +296,9 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
         warm = params[job, 14] != 0.0
         nw = ti.cast(params[job, 15], ti.i32)
         kw, kr = 0, 0
-        # θ of the last three slices (t1 the latest) while they have locus points (``run`` of
-        # them, at most 3 counted), and cosθ, sinθ of the latest
+        # θ of the last three slices (t1 the latest) and ``run``, how many of them (at most 3)
+        # are consecutive slices with locus points ending at the previous slice; cosθ, sinθ of
+        # the latest
         t1, t2, t3, run = 0.0, 0.0, 0.0, 0
         c_last, s_last = 1.0, 0.0
         for s in range(n):
@@ -311,7 +325,7 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                 norm = 1.5 - 0.5 * (ct * ct + st * st)
                 c_last, s_last = ct * norm, st * norm
             else:
-                run = ti.min(run, 1)  # the next slice starts from the last point, unextrapolated
+                run = 0  # the next slice starts from the last point, unextrapolated
             theta[job, s] = th
             out[job, s, 0] = gap
             out[job, s, 1] = x
@@ -374,10 +388,10 @@ def _interval(y_w: ti.template(), out: ti.template(), job: int, n: int, y_wheel:
 
 @ti.func
 def _overlap(out: ti.template(), job: int, k: int, vertical: float) -> float:
-    """Gap of slice k at ``vertical`` [m]; +inf where the slice has no locus point."""
-    g = out[job, k, 0] + vertical
-    if g != g:
-        g = ti.math.inf
+    """Gap of slice k at ``vertical`` [m]; _FAR where the slice has no locus point."""
+    g = _FAR
+    if not ti.math.isnan(out[job, k, 0]):
+        g = out[job, k, 0] + vertical
     return g
 
 
@@ -388,7 +402,7 @@ def _cross(y_w: ti.template(), out: ti.template(), job: int, n: int, i_in: int, 
     y = y_w[job, i_in]
     if i_out >= 0 and i_out < n:
         g_out = _overlap(out, job, i_out, vertical)
-        if g_out < ti.math.inf:
+        if g_out < _HUGE:
             g_in = _overlap(out, job, i_in, vertical)
             y += g_in / (g_in - g_out) * (y_w[job, i_out] - y)
     return y
@@ -404,7 +418,7 @@ def _reference(y_w: ti.template(), out: ti.template(), job: int, n: int, lo: flo
     weights = 0
     k = _first_at_or_after(y_w, job, n, lo)
     while k < n and y_w[job, k] <= hi:
-        d = -(out[job, k, 0] + vertical)
+        d = -_overlap(out, job, k, vertical)
         if d > 0.0:
             w = d * d * ti.sqrt(d)
             total += w
@@ -465,7 +479,7 @@ def _patches_at(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                 patches[job, merged, 2] = hi
                 merged += 1
         count[job] = merged
-        y0, step = y_w[job, 0], y_w[job, 1] - y_w[job, 0]
+        y0, step = y_w[job, 0], _grid_step(y_w, job, n)
         C = ti.Matrix([[params[job, 0], params[job, 1], params[job, 2]],
                        [params[job, 3], params[job, 4], params[job, 5]],
                        [params[job, 6], params[job, 7], params[job, 8]]], dt=ti.f64)

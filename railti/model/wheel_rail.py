@@ -18,7 +18,10 @@ slices has one local minimum per potential contact (tread, flange root, flange: 
 contact). The vertical position follows from the wheel load (Hertz per patch), patches whose
 penetrated intervals touch are combined, each gets CONTACT's reference point and contact angle
 (squared-overlap weighted, :func:`reference_point`) and an equivalent Hertz ellipse from the
-principal curvatures at its deepest point.
+principal curvatures at its deepest point. The search and the patches at a vertical position
+run as Taichi kernels (:mod:`railti.kernels.contact_search`, :class:`ContactSearch`); the NumPy
+functions here (:func:`contact_locus`, :func:`search_contacts_reference`, :func:`combine`,
+:func:`patch_creepages`) are their references and serve the other reference-point rule.
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ from railti.model.materials import ContactMaterial
 from railti.model.profiles import Profile
 
 SIDES = ("left", "right")
+STENCIL = 1e-6  # m, half-width of the second parabolic fit of a contact search's minima
 
 
 @dataclass(frozen=True)
@@ -386,10 +390,10 @@ def _run_locus(track: Track, poses: list[Pose], y_w: np.ndarray,
     params = np.empty((J, contact_search.N_PARAMS))
     for j, pose in enumerate(poses):
         params[j, 0:9] = pose.rotation().ravel()
-        params[j, 9:19] = (pose.lateral, track.rail_origin, track.taping_line,
+        params[j, 9:20] = (pose.lateral, track.rail_origin, track.taping_line,
                            track.nominal_radius, y_w.shape[1], theta0 is None,
                            wheel.c.shape[1], rail.c.shape[1], window is not None,
-                           0.0 if window is None else window)
+                           0.0 if window is None else window, STENCIL)
     out, found, count = contact_search.locus(params, wheel.rows, rail.rows, y_w, theta)
     loci = [Locus(y_w=y_w[j], gap=out[j, :, 0], x=out[j, :, 1], y=out[j, :, 2],
                   y_r=out[j, :, 3], theta=theta[j], rail_slope=out[j, :, 4]) for j in range(J)]
@@ -419,8 +423,9 @@ class ContactSearch:
     patches for the interval and reference-point steps); each local minimum within
     ``window`` [m] of the deepest is refined by two parabolic fits, the second on a 1 µm
     stencil (location to ~1e-9 m), and solved there: ``candidates`` per wheel, as
-    :func:`search_contacts_reference` in NumPy. :meth:`patches` is :func:`combine` (rule
-    "contact") followed by :func:`patch_creepages`.
+    :func:`search_contacts_reference` in NumPy (which has no limit on the number of points;
+    here more than MAX_FOUND = 16 within the window is a SolverError). :meth:`patches` is
+    :func:`combine` (rule "contact") followed by :func:`patch_creepages`.
     """
 
     def __init__(self, track: Track, poses: list[Pose], step: float = 5.0e-5,
@@ -428,15 +433,12 @@ class ContactSearch:
         from railti.kernels.contact_search import CANDIDATE, FOUND, MAX_FOUND
 
         self.track, self.poses = track, list(poses)
-        lo, hi = track.wheel.y_range
-        y_w = np.arange(lo + step, hi - step, step)
-        loci, found, count, self._arrays = _run_locus(track, self.poses, y_w, window=window)
+        loci, found, count, self._arrays = _run_locus(track, self.poses,
+                                                      _search_slices(track, step), window=window)
         self.candidates: list[list[Patch]] = []
         self._cand = np.zeros((len(self.poses), MAX_FOUND, len(CANDIDATE)))
         for j, (locus, rows, n) in enumerate(zip(loci, found, count)):
-            if not np.any(np.isfinite(locus.gap)):
-                raise InputError("no wheel slice lies above the rail: check lateral position "
-                                 "and gauge")
+            _check_above_rail(locus)
             if n > MAX_FOUND:
                 raise SolverError(f"{n} potential contact points within {window * 1e3:g} mm "
                                   f"of the deepest: more than the {MAX_FOUND} the search keeps")
@@ -461,6 +463,9 @@ class ContactSearch:
         the candidates (their Hertz data kept), in the order :func:`combine` gives."""
         from railti.kernels.contact_search import PATCH, STATE, patches_at
 
+        if not len(verticals) == len(motions) == len(self.poses):
+            raise ValueError(f"{len(self.poses)} wheels need as many vertical positions and "
+                             f"motions, got {len(verticals)} and {len(motions)}")
         state = np.zeros((len(self.poses), len(STATE)))
         for j, (pose, motion, vertical) in enumerate(zip(self.poses, motions, verticals)):
             velocity, omega = wheelset_velocities(self.track, pose, motion)
@@ -488,32 +493,42 @@ class ContactSearch:
 
 def _updated(patch: Patch, **changes) -> Patch:
     """``dataclasses.replace(patch, **changes)`` without re-running the constructor (a third
-    of the time: Patch has 30 fields and no checks)."""
+    of the time; Patch has no checks). Like replace(), the copy shares the mutable fields it
+    does not change (maps, locus) with ``patch``."""
     new = object.__new__(Patch)
     new.__dict__.update(patch.__dict__, **changes)
     return new
+
+
+def _search_slices(track: Track, step: float) -> np.ndarray:
+    """The wheel slices y_w [m] of a contact search: every ``step`` inside the wheel profile."""
+    lo, hi = track.wheel.y_range
+    return np.arange(lo + step, hi - step, step)
+
+
+def _check_above_rail(locus: Locus) -> None:
+    if not np.any(np.isfinite(locus.gap)):
+        raise InputError("no wheel slice lies above the rail: check lateral position and gauge")
 
 
 def search_contacts_reference(track: Track, pose: Pose, step: float = 5.0e-5,
                               window: float = 1.0e-3) -> list[Patch]:
     """:func:`search_contacts` in NumPy (:func:`contact_locus`, cold-started slices): the
     reference of the kernel."""
-    lo, hi = track.wheel.y_range
-    y_w = np.arange(lo + step, hi - step, step)
+    y_w = _search_slices(track, step)
     locus = contact_locus(track, pose, y_w)
+    _check_above_rail(locus)
     g = np.where(np.isfinite(locus.gap), locus.gap, np.inf)
-    if not np.any(np.isfinite(g)):
-        raise InputError("no wheel slice lies above the rail: check lateral position and gauge")
     interior = (g[1:-1] <= g[:-2]) & (g[1:-1] < g[2:])
     minima = np.flatnonzero(interior) + 1
     minima = minima[g[minima] <= float(np.min(g)) + window]
     if minima.size == 0:
         return []
     y = np.array([_parabola_min(y_w[k], step, g[k - 1], g[k], g[k + 1]) for k in minima])
-    stencil = (y[:, None] + np.array([-1e-6, 0.0, 1e-6])).ravel()
+    stencil = (y[:, None] + np.array([-STENCIL, 0.0, STENCIL])).ravel()
     gs = contact_locus(track, pose, stencil, np.interp(stencil, y_w, locus.theta)
                        ).gap.reshape(-1, 3)
-    y = np.array([_parabola_min(yk, 1e-6, *gk) if np.all(np.isfinite(gk)) else yk
+    y = np.array([_parabola_min(yk, STENCIL, *gk) if np.all(np.isfinite(gk)) else yk
                   for yk, gk in zip(y, gs)])
     patches = []
     refined = contact_locus(track, pose, y, np.interp(y, y_w, locus.theta))

@@ -313,7 +313,7 @@ _SLOPE_STEP = 1e-3  # relative load step of FASTSIM's dF_s/dN
 
 def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactSettings,
              slopes: bool = False) -> None:
-    """FASTSIM on all patches of the wheel in one launch, strips of the element size.
+    """FASTSIM on the given patches (all wheels) in one launch, strips of the element size on each.
     ``slopes``: also each patch at a 0.1 % larger load (its Hertz ellipse scaled by
     (1.001)^(1/3), the same grid and creepages) in the same launch, for ``Patch.fs_slope``."""
     if not patches:

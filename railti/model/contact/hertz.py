@@ -154,6 +154,8 @@ def _root_bracketed(target: float) -> float:
 
 def axis_ratio_from_curvatures(A: float, B: float) -> float:
     """Semi-axis ratio g = short/long ∈ (0, 1] of the Hertz ellipse for curvatures A, B > 0."""
+    _check_positive("curvature A", A, "1/m")
+    _check_positive("curvature B", B, "1/m")
     return math.sqrt(_eccentricity(A, B)[1])
 
 
