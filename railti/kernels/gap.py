@@ -147,19 +147,6 @@ def _rail(rail_tab: ti.template(), rail_meta: ti.template(), rail_irr: ti.templa
 
 
 @ti.func
-def _wheel_radius(wheel_tab: ti.template(), wheel_meta: ti.template(), wheel_irr: ti.template(),
-                  irregular: int, t: int, r0: float, yw: float, alpha: float):
-    """(R, ∂R/∂α, ∂R/∂y_d, on the profile) of the wheel surface at profile coordinate
-    y_w = y_d − b; the periodic table is read only when the wheel has irregularities
-    (``irregular`` ≠ 0)."""
-    z, dz, inside = _hermite(wheel_tab, wheel_meta, t, yw, -1.0e3)
-    irr, dirr = 0.0, 0.0
-    if irregular != 0:
-        irr, dirr = _periodic(wheel_irr, t, alpha)
-    return r0 + z + irr, dirr, dz, inside
-
-
-@ti.func
 def _rotate_small(c: float, s: float, d: float):
     """(cos, sin) of α + d from those of α for |d| < 1e-3 rad, by the Taylor series of the
     rotation: cos d to d⁴ (truncation < 1.4e-21), sin d to d³ (d⁵/120 < 8.4e-18 per
@@ -396,10 +383,20 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                         for k in range(k0, max_iter):
                             ca, sa = _rotate(ca, sa, alpha - alpha_c)
                             alpha_c = alpha
-                            R, Ra, Ry, on_wheel = _wheel_radius(wheel_tab, wheel_meta, wheel_irr,
-                                                                wheel_irregular, tw, r0, yd - b, alpha)
-                            if not on_wheel:
-                                break  # beyond the wheel profile: no surface along this normal
+                            if yd < lo or yd > hi:
+                                lo, hi, c0, c1, c2, c3 = _interval(wheel_tab, wheel_meta, tw,
+                                                                   yd - b, inv_dyw)
+                                lo += b
+                                hi += b
+                                if lo > hi:
+                                    break  # beyond the wheel profile: no surface along this normal
+                            tau = yd - lo
+                            R = r0 + c0 + tau * (c1 + tau * (c2 + tau * c3))
+                            Ry = c1 + tau * (2.0 * c2 + 3.0 * tau * c3)
+                            Ra = 0.0
+                            if wheel_irregular != 0:
+                                irr_w, Ra = _periodic(wheel_irr, tw, alpha)
+                                R += irr_w
                             f = xl + dist * nl - ti.Vector([R * ca, yd, R * sa], dt=ti.f64)
                             t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
                             t_y = ti.Vector([Ry * ca, 1.0, Ry * sa], dt=ti.f64)
