@@ -219,3 +219,20 @@ def test_bound_launch_equals_plain_launch():
     assert not np.array_equal(outs[1], outs[2])
     with pytest.raises(ValueError):
         BoundLaunch(_fastsim_serial, np.zeros((ROW, 6)).T)
+
+
+def test_batch_with_a_grid_per_patch_equals_single_solves():
+    # solve_batch takes one nx, ny per patch (the wheelset solver gives each patch strips of
+    # the element size): each patch of the batch must get exactly the result of its own solve
+    # on its own grid (patches are independent in the kernel; exact equality).
+    a, b = np.array([6e-3, 2e-3, 4e-3]), np.array([4e-3, 7e-3, 4e-3])
+    N, V = np.array([8e3, 3e3, 5e3]), np.array([2.0, 2.0, 1.9])
+    creep = np.array([[1e-3, -2e-3, 0.3], [-4e-3, 1e-3, -1.0], [0.0, 5e-4, 0.0]])
+    nx, ny = [60, 20, 40], [40, 70, 40]
+    batch = fs.solve_batch(a, b, N, creep, 0.3, V, MAT.G, MAT.nu, nx=nx, ny=ny)
+    for k in range(3):
+        alone = fs.solve_batch(a[k:k + 1], b[k:k + 1], N[k:k + 1], creep[k:k + 1], 0.3,
+                               V[k:k + 1], MAT.G, MAT.nu, nx=nx[k], ny=ny[k])
+        np.testing.assert_array_equal(batch[k], alone[0])
+    assert batch[0, 4] != fs.solve_batch(a[:1], b[:1], N[:1], creep[:1], 0.3, V[:1], MAT.G,
+                                         MAT.nu, nx=20, ny=20)[0, 4]  # the grid mattered
