@@ -200,6 +200,25 @@ def test_column_warm_start_needs_one_evaluation_per_point(track):
     np.testing.assert_allclose(h[0], ref.gap_from_rail(precise, tables)[0][0], atol=1e-11)
 
 
+@pytest.mark.parametrize("dx", [5e-4, 1e-3])
+def test_coarse_rows_match_numpy_reference(track, dx):
+    # Rows 0.5 and 1 mm apart (1.1e-3 and 2.2e-3 rad round the wheel): the warm loop rotates by
+    # the sine to d⁵ and takes chord steps with the previous row's inverse Jacobian (at 1 mm the
+    # cubic start mostly misses 1e-11 m and the Newton iteration takes the points). Against the
+    # cold-started reference converged to 1e-13 m: 1e-11 m at tol 1e-11 (as the warm-start
+    # test), 1e-12 m at tol 1e-13 (as the reference test).
+    tables = _tables(track)
+    pose, (p,) = _loaded(track, -0.005, -0.012, -0.0003554)
+    n = 30
+    grid = (p.point[0] - n / 2 * dx, dx, p.y_rail - n / 2 * 2e-4, 2e-4, n, n)
+    expected = ref.gap_from_rail(kernel_row(track, pose, grid, tol=1e-13)[None], tables)[0][0]
+    for tol, atol in ((1e-11, 1e-11), (1e-13, 1e-12)):
+        h, _n, _partner, iters = kgap.gap_from_rail(kernel_row(track, pose, grid, tol=tol)[None],
+                                                    tables)
+        assert np.all(iters >= 0)
+        np.testing.assert_allclose(h[0], expected, rtol=0, atol=atol)
+
+
 def test_relaunch_equals_the_plain_kernel_call(track):
     # The wrapper relaunches a captured launch context with each call's arrays (new outputs,
     # other grid shapes): every call must give bit for bit what Taichi's plain call of the same

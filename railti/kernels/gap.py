@@ -147,13 +147,16 @@ def _rail(rail_tab: ti.template(), rail_meta: ti.template(), rail_irr: ti.templa
 
 
 @ti.func
-def _rotate_small(c: float, s: float, d: float):
-    """(cos, sin) of α + d from those of α for |d| < 1e-3 rad, by the Taylor series of the
-    rotation: cos d to d⁴ (truncation < 1.4e-21), sin d to d³ (d⁵/120 < 8.4e-18 per
-    rotation, a phase error; the length of (cos, sin) changes by d⁶/72 < 1.4e-20)."""
+def _rotate_small(c: float, s: float, d: float, fine: bool):
+    """(cos, sin) of α + d from those of α by the Taylor series of the rotation: cos d to d⁴;
+    sin d to d³ when ``fine`` (|d| < 1e-3 rad: d⁵/120 < 8.4e-18 per rotation, a phase error),
+    else to d⁵ (|d| < 4e-3 rad: d⁷/5040 < 3.3e-21). The cosine's d⁶/720 (< 1.4e-21 resp.
+    5.7e-18) changes only the length of (cos, sin)."""
     d2 = d * d
     cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0))
     sd = d - d * d2 * (1.0 / 6.0)
+    if not fine:
+        sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0)))
     return c * cd - s * sd, s * cd + c * sd
 
 
@@ -339,6 +342,12 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                     # earlier columns of this patch solved by this lane (their solutions start the
                     # first rows of this one)
                     back = ti.min(j, column - first, 4)
+                    # rows ≲ 1e-3 rad apart round the wheel (dx ≲ 0.37 mm at r0 = 0.46 m): the
+                    # cheaper small rotation; else one good to 4e-3 rad (beyond: the iteration)
+                    fine = ti.abs(du) < 0.8e-3 * r0
+                    step_limit = 1.0e-3 if fine else 4.0e-3
+                    refresh = 4 if fine else 1  # rows between inverse Jacobians of the chord step
+                    misses = 0  # warm starts in a row that missed the tolerance (coarse grids)
                     i = 0
                     while i < nx:
                         # a point of the first rows, or one whose warm start missed the
@@ -423,10 +432,12 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                         i += 1
                         # warm points: the cubic extrapolation along the column, one evaluation
                         # and, if it meets the tolerance, a chord step with the inverse Jacobian
-                        # of a point at most 4 rows back (it differs by ≲ 4 dα ≈ 2e-3 relative, so
-                        # the step leaves ≲ 2e-3 |f|, ~1e-16 m), kept; a tight loop without calls,
-                        # left at the first point that needs more (the loop above takes it)
-                        while known == 4 and i < nx:
+                        # of a point at most 4 rows back (1 on coarse grids; it differs by
+                        # ≲ 4 dα ≈ 2e-3 relative, so the step leaves ≲ 2e-3 |f|, ~1e-16 m),
+                        # kept; a tight loop without calls, left at the first point that needs
+                        # more (the loop above takes it), and not entered again in this column
+                        # after two such points in a row (grids too coarse for the start)
+                        while known == 4 and misses < 2 and i < nx:
                             x = u0 + (i + 0.5) * du
                             xl = base + x * ex
                             if rough:
@@ -436,7 +447,7 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                                 xl += irr * ez
                             e = _extrapolate(q0, q1, q2, q3, 4)
                             step = e[0] - alpha_c
-                            if ti.abs(step) >= 1.0e-3:
+                            if ti.abs(step) >= step_limit:
                                 break
                             if e[1] < lo or e[1] > hi:
                                 lo, hi, c0, c1, c2, c3 = _interval(wheel_tab, wheel_meta, tw,
@@ -445,7 +456,7 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                                 hi += b
                                 if lo > hi:
                                     break  # beyond the wheel profile
-                            ca_e, sa_e = _rotate_small(ca, sa, step)
+                            ca_e, sa_e = _rotate_small(ca, sa, step, fine)
                             tau = e[1] - lo
                             R = r0 + c0 + tau * (c1 + tau * (c2 + tau * c3))
                             Ra = 0.0
@@ -454,11 +465,13 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                                 R += irr_w
                             f = xl + e[2] * nl - ti.Vector([R * ca_e, e[1], R * sa_e], dt=ti.f64)
                             if f.norm_sqr() >= tol2:
+                                misses += 1
                                 break
+                            misses = 0
                             d = M @ (-f)
                             alpha, yd, dist = e[0] + d[1], e[1] + d[2], e[2] + d[0]
                             alpha_c, ca, sa = e[0], ca_e, sa_e
-                            if i % 4 == 0:
+                            if i % refresh == 0:
                                 # the inverse Jacobian for the next chord steps, at this point
                                 Ry = c1 + tau * (2.0 * c2 + 3.0 * tau * c3)
                                 t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
