@@ -229,11 +229,11 @@ def test_relaunch_equals_the_plain_kernel_call(track):
     # columns of the same task): the same roots to the tolerance (1e-11 m, converged points).
     tables = _tables(track)
     pose, (p,) = _loaded(track, -0.005, -0.012)
-    serial = kgap.thread_count() == 1
     tasks = kgap._TASKS_PER_THREAD * kgap.thread_count()
     for n, other in ((24, 1), (7, 3), (31, 5)):
         rows = np.stack([kernel_row(track, pose, _rail_grid(p, n)),
                          kernel_row(track, pose, _rail_grid(p, n - 3))])
+        serial = kgap._serial(rows)  # the wrapper's choice (small grids: the serial kernel)
         fast = kgap.gap_from_rail(rows, tables)
         for t, exact in ((tasks, True), (other, False)):
             (nx, ny, flat, flat_iters), plain = kgap._outputs(rows)

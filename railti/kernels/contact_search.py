@@ -42,6 +42,7 @@ The jobs run one after another in one serial task: a sweep of a few thousand sli
 import numpy as np
 
 from railti.kernels import Relaunch, runtime
+from railti.kernels.rotation import rotate
 
 ti = runtime()
 
@@ -103,21 +104,6 @@ def _spline(tab: ti.template(), n: int, y: float, k: int):
 
 
 @ti.func
-def _rotate(c: float, s: float, d: float):
-    """(cos, sin) of θ + d from those of θ: by the Taylor series of the rotation for the
-    small steps of a converging Newton iteration (|d| < 1e-3 rad: truncation < 1e-21), else
-    by cos/sin (the sweep carries cosθ, sinθ instead of calling them per iteration)."""
-    cd, sd = 0.0, 0.0
-    if ti.abs(d) < 1.0e-3:
-        d2 = d * d
-        cd = 1.0 - d2 * (0.5 - d2 / 24.0)
-        sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0))
-    else:
-        cd, sd = ti.cos(d), ti.sin(d)
-    return c * cd - s * sd, s * cd + c * sd
-
-
-@ti.func
 def _slice(params: ti.template(), job: int, rail: ti.template(), R: float, yw: float,
            th: float, ct: float, st: float, kr: int):
     """The locus point of slice yw (radius R) from the start (θ, cosθ, sinθ): returns
@@ -147,7 +133,7 @@ def _slice(params: ti.template(), job: int, rail: ti.template(), R: float, yw: f
             step = ti.atan2(-(c20 - n1 * c10), c22 - n1 * c12) - th
         step = ti.math.clamp(step, -_MAX_STEP, _MAX_STEP)
         th += step
-        ct, st = _rotate(ct, st, step)
+        ct, st = rotate(ct, st, step)
         if g2 > 0.0 and ti.abs(step) < _CONVERGED:
             converged = True
             break
@@ -309,7 +295,7 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                     th = 2.0 * t1 - t2
                 elif run >= 3:
                     th = 3.0 * (t1 - t2) + t3
-                ct, st = _rotate(ct, st, th - t1)
+                ct, st = rotate(ct, st, th - t1)
             else:
                 th = theta[job, s]
                 ct, st = ti.cos(th), ti.sin(th)

@@ -44,7 +44,8 @@ takes the damped Newton iteration with the exact Jacobian.
 
 import numpy as np
 
-from railti.kernels import Relaunch, _capture, runtime, thread_count
+from railti.kernels import Relaunch, runtime, thread_count
+from railti.kernels.rotation import rotate
 
 ti = runtime()
 
@@ -157,20 +158,6 @@ def _rotate_small(c: float, s: float, d: float, fine: bool):
     sd = d - d * d2 * (1.0 / 6.0)
     if not fine:
         sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0)))
-    return c * cd - s * sd, s * cd + c * sd
-
-
-@ti.func
-def _rotate(c: float, s: float, d: float):
-    """(cos, sin) of α + d from those of α: the rotation by d, by its Taylor series for the
-    small steps of a Newton iteration (|d| < 1e-3 rad: truncation < 1e-21), else by cos/sin."""
-    cd, sd = 0.0, 0.0
-    if ti.abs(d) < 1.0e-3:
-        d2 = d * d
-        cd = 1.0 - d2 * (0.5 - d2 / 24.0)
-        sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0))
-    else:
-        cd, sd = ti.cos(d), ti.sin(d)
     return c * cd - s * sd, s * cd + c * sd
 
 
@@ -390,7 +377,7 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                             else:
                                 k0 = max_iter  # beyond the wheel profile (a column off the rail)
                         for k in range(k0, max_iter):
-                            ca, sa = _rotate(ca, sa, alpha - alpha_c)
+                            ca, sa = rotate(ca, sa, alpha - alpha_c)
                             alpha_c = alpha
                             if yd < lo or yd > hi:
                                 lo, hi, c0, c1, c2, c3 = _interval(wheel_tab, wheel_meta, tw,
@@ -550,46 +537,12 @@ def _outputs(params: np.ndarray):
     return (nx, ny, flat, iters), views
 
 
-class _Relaunch(Relaunch):
-    """:class:`railti.kernels.Relaunch` that sets into the kept launch context only the
-    arguments that are not the very objects of the previous call with that signature: the
-    seven tables are usually the same arrays call after call, and setting an array costs
-    ≈ 2.4 µs of Python (its address, then the context call), ~17 µs per launch here. The
-    launcher holds references to the last arguments (so an unchanged object has an unchanged
-    address; an array resized in place with ``refcheck=False`` would defeat this)."""
-
-    def __call__(self, *args) -> None:
-        signature = tuple((a.dtype.num, a.ndim) if isinstance(a, np.ndarray)
-                          and a.flags.c_contiguous else type(a) for a in args)
-        entry = self._entries.get(signature, False)
-        if entry is False:
-            self.kernel(*self.templates, *args)
-            if np.ndarray not in signature:
-                captured = _capture(self.kernel, self.templates + args)
-                self._entries[signature] = None if captured is None \
-                    else (*captured, [None] * len(args))
-            return
-        if entry is None:
-            self.kernel(*self.templates, *args)
-            return
-        compiled, ctx, launch, last = entry
-        for i, a in enumerate(args):
-            if a is last[i]:
-                continue
-            if isinstance(a, np.ndarray):
-                ctx.set_arg_external_array_with_shape((i,), a.__array_interface__["data"][0],
-                                                      a.nbytes, a.shape, 0)
-            elif isinstance(a, (int, np.integer)):
-                ctx.set_arg_int((i,), int(a))
-            else:
-                ctx.set_arg_float((i,), float(a))
-            last[i] = a
-        launch(compiled, ctx)
-        self.bound = True
-
-
-# (mode, serial): one thread runs a serial kernel, whose launch skips the thread pool (~50 µs)
-_LAUNCH = {(mode, serial): _Relaunch(_gap, mode, serial)
+# (mode, serial): a serial kernel's launch skips the thread pool (~50 µs here, and the second
+# core often starts late): one thread, or fewer than _SERIAL_POINTS grid points in all, run
+# serially (2 threads: 2 × 50² points 0.12 ms serial / 0.17 ms parallel, 2 × 100² about
+# equal at 0.4 ms, 2 × 160² 1.04 / 0.62 ms; best of 10 batches)
+_SERIAL_POINTS = 20_000
+_LAUNCH = {(mode, serial): Relaunch(_gap, mode, serial)
            for mode in (_FROM_RAIL, _FROM_WHEEL) for serial in (False, True)}
 
 
@@ -597,10 +550,14 @@ def _launch(mode: int, params, tables):
     params = np.ascontiguousarray(params, dtype=np.float64)
     tables = tuple(np.ascontiguousarray(t, dtype=np.float64) for t in tables)
     args, out = _outputs(params)
-    threads = thread_count()
-    _LAUNCH[mode, threads == 1](_irregular(tables), _TASKS_PER_THREAD * threads, *args[:2], params,
-                                *tables, *args[2:])
+    _LAUNCH[mode, _serial(params)](_irregular(tables), _TASKS_PER_THREAD * thread_count(),
+                                   *args[:2], params, *tables, *args[2:])
     return out
+
+
+def _serial(params: np.ndarray) -> bool:
+    """Whether the patches of ``params`` run on the serial kernel."""
+    return thread_count() == 1 or float(np.dot(params[:, 18], params[:, 19])) < _SERIAL_POINTS
 
 
 def gap_from_rail(params, tables):
