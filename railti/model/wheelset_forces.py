@@ -236,10 +236,16 @@ def _next_tangential_share(st: dict, load: float, estimate: bool) -> None:
     if len(history) >= 2 and history[-1][1] != history[-2][1]:
         (t0, r0), (t1, r1) = history[-2], history[-1]
         st["tangential_vertical"] = t1 - r1 * (t1 - t0) / (r1 - r0)
-    elif patches and all(p.fs_slope is not None for p in patches) and load > t_in:
-        # Newton: the normal forces scale with the load left to them, dN/dT = −N/(load − T)
-        d_out = -sum(p.fs_slope * p.normal_force * math.sin(p.contact_angle + tilt)
-                     for p in patches) / (load - t_in)
+    elif patches and all(p.fs_slope is not None and p.penetration > 0 for p in patches) \
+            and load > t_in:
+        # Newton: a larger T lowers the load left to the normal forces; with Hertz patches
+        # N_i ∝ d_i^(3/2) on one vertical position u (d_i = u − offset_i), so
+        # dN_i/dT = w_i du/dT, w_i = 3N_i / (2 d_i), du/dT = −1 / Σ w_j cos(γ_j + φ)
+        # (one patch: dN/dT = −1/cos(γ + φ); two: the deeper one takes less of the change)
+        w = [1.5 * p.normal_force / p.penetration for p in patches]
+        du = -1.0 / sum(wi * math.cos(p.contact_angle + tilt) for wi, p in zip(w, patches))
+        d_out = sum(p.fs_slope * wi * du * math.sin(p.contact_angle + tilt)
+                    for wi, p in zip(w, patches))
         st["tangential_vertical"] = t_in - (t_out - t_in) / (d_out - 1.0)
     elif normal_part > 0:
         rho = t_out / normal_part
