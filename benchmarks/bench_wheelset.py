@@ -4,15 +4,16 @@ two-point contact).
 
 1. gap kernel alone: h_r on a 100 × 100 candidate area per wheel (2 patches, one launch),
    Taichi vs the NumPy reference; target <= 0.5 ms;
-2. contact search alone (both wheels): the contact locus on cached spline arrays vs the same
-   search evaluating the profiles through SciPy's spline objects (Profile.z, three calls per
-   evaluation: the search before the arrays were cached);
+2. contact search alone (both wheels, one launch of the compiled search) vs the NumPy
+   reference search (railti.model.wheel_rail.search_contacts_reference);
 3. search + Hertz + FASTSIM per wheelset (vertical load solved for), and the same plus the gap
-   grids of both patches (one launch); target <= 1 ms;
+   grids of the patches (one launch); target <= 1 ms; for reference also one pass at a
+   prescribed vertical position (no load iteration), with the gap grids;
 4. search + gap + NORM + TANG at 0.2 mm elements, vertical load prescribed; target <= 40 ms
    (CONTACT: about 75–115 ms per wheel, one thread, with its vertical-load iteration).
 Baseline side by side: the same pipelines with the NumPy gap reference in place of the kernel,
-and (2., 3.) with the SciPy profile evaluation. The JSON also counts, per wheelset solve, the
+and (2., 3.) with the NumPy contact search and patch geometry (reference search, combine,
+patch_creepages) in place of the compiled ones. The JSON also counts, per wheelset solve, the
 FASTSIM launches, NORM and TANG solves and gap-kernel launches.
 Usage: python benchmarks/bench_wheelset.py [--quick]
 """
@@ -58,36 +59,36 @@ def _numpy_gap_from_rail(params, tables):
     return h, n, partner, iters
 
 
-class _ScipyEnvelope:
-    """Baseline profile evaluation: (z, z', z'') by three Profile.z calls (SciPy PPoly)."""
+class _NumpySearch:
+    """Baseline: :class:`railti.model.wheel_rail.ContactSearch` in NumPy — the reference
+    search (cold-started slices) and combine + patch_creepages per load iteration."""
 
-    def __init__(self, profile: Profile):
-        self.profile = profile
-        self.lo, self.hi = profile.y_range
-        self.fast = wheel_rail._Envelope(profile)  # scalar path unchanged
+    def __init__(self, track, poses, step=5.0e-5, window=1.0e-3):
+        self.track, self.poses = track, list(poses)
+        self.candidates = [wheel_rail.search_contacts_reference(track, p, step, window)
+                           for p in self.poses]
 
-    def __call__(self, y, value: bool = True):
-        return tuple(self.profile.z(y, nu) for nu in ((0, 1, 2) if value else (1, 2)))
-
-    def at(self, y):
-        return self.fast.at(y)
+    def patches(self, verticals, motions, distance=0.0):
+        out = []
+        for pose, motion, candidates, vertical in zip(self.poses, motions, self.candidates,
+                                                      verticals):
+            patches = wheel_rail.combine(self.track, pose, [replace(p) for p in candidates],
+                                         vertical, distance)
+            wheel_rail.patch_creepages(self.track, replace(pose, vertical=vertical), motion,
+                                       patches)
+            out.append(patches)
+        return out
 
 
 @contextlib.contextmanager
-def _scipy_profiles():
-    """Run the wheel_rail search with the SciPy profile evaluation (the baseline)."""
-    original, made = wheel_rail._envelope, {}
-
-    def envelope(profile):
-        if id(profile) not in made:
-            made[id(profile)] = _ScipyEnvelope(profile)
-        return made[id(profile)]
-
-    wheel_rail._envelope = envelope
+def _numpy_search():
+    """Run solve_wheelset with the NumPy contact search and patch geometry (the baseline)."""
+    original = wheelset_forces.ContactSearch
+    wheelset_forces.ContactSearch = _NumpySearch
     try:
         yield
     finally:
-        wheel_rail._envelope = original
+        wheelset_forces.ContactSearch = original
 
 
 @contextlib.contextmanager
@@ -149,7 +150,10 @@ def main(quick: bool = False) -> None:
 
     # 2.-4. search and full pipelines
     def search():
-        return search_contacts(track, POSE), search_contacts(track, POSE.mirrored())
+        return wheel_rail.ContactSearch(track, [POSE, POSE.mirrored()]).candidates
+
+    def search_numpy():
+        return _NumpySearch(track, [POSE, POSE.mirrored()]).candidates
 
     def hertz():
         return solve_wheelset(track, MATERIAL, POSE, MOTION, ContactSettings("hertz", "fastsim"),
@@ -161,12 +165,26 @@ def main(quick: bool = False) -> None:
                 for s in res for p in res[s].patches]
         return gap_grids(track, jobs, 2e-4)
 
+    # one pass at a prescribed vertical position (as a time step with the position in its state
+    # would call it): the mean of the two wheels' loaded positions, both wheels in contact
+    loaded = hertz()
+    placed = replace(POSE, vertical=0.5 * (loaded["left"].vertical + loaded["right"].vertical))
+
+    def hertz_placed_with_gap():
+        res = solve_wheelset(track, MATERIAL, placed, MOTION, ContactSettings("hertz", "fastsim"))
+        assert all(res[s].patches for s in res)
+        jobs = [(res[s].pose if s == "left" else res[s].pose.mirrored(), p)
+                for s in res for p in res[s].patches]
+        return gap_grids(track, jobs, 2e-4)
+
     def exact():
         return solve_wheelset(track, MATERIAL, POSE, MOTION, ContactSettings("exact", "exact"),
                               vertical_force=1e4)
 
     steps = (("search (both wheels)", search), ("search+Hertz+FASTSIM", hertz),
-             ("search+gap+Hertz+FASTSIM", hertz_with_gap), ("search+gap+NORM+TANG", exact))
+             ("search+gap+Hertz+FASTSIM", hertz_with_gap),
+             ("search+gap+Hertz+FASTSIM, vertical given", hertz_placed_with_gap),
+             ("search+gap+NORM+TANG", exact))
     timings = {label: time_call(fn, min_time=min_time,
                                 max_repeats=200 if "NORM" not in label else 20)
                for label, fn in steps}
@@ -177,9 +195,12 @@ def main(quick: bool = False) -> None:
     with _numpy_gap():
         for label, fn in steps[2:]:
             baseline[label] = ("numpy gap", time_call(fn, min_time=min_time, max_repeats=20))
-    with _scipy_profiles():
-        for label, fn in steps[:2]:
-            baseline[label] = ("scipy profiles", time_call(fn, min_time=min_time, max_repeats=50))
+    baseline["search (both wheels)"] = ("numpy search",
+                                        time_call(search_numpy, min_time=min_time,
+                                                  max_repeats=50))
+    with _numpy_search():
+        baseline["search+Hertz+FASTSIM"] = ("numpy search", time_call(
+            hertz, min_time=min_time, max_repeats=50))
 
     targets = {"gap kernel 2x100x100": 0.5e-3, "search+gap+Hertz+FASTSIM": 1e-3,
                "search+gap+NORM+TANG": 40e-3}
