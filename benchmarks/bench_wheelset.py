@@ -11,9 +11,10 @@ two-point contact).
    prescribed vertical position (no load iteration), with the gap grids;
 4. search + gap + NORM + TANG at 0.2 mm elements, vertical load prescribed; target <= 40 ms
    (CONTACT: about 75–115 ms per wheel, one thread, with its vertical-load iteration).
-Baseline side by side: the same pipelines with the NumPy gap reference in place of the kernel,
-and (2., 3.) with the NumPy contact search and patch geometry (reference search, combine,
-patch_creepages) in place of the compiled ones. The JSON also counts, per wheelset solve, the
+Baseline side by side: the pipelines with the gap grids (3., 4.) with the NumPy gap reference in
+place of the kernel (and the compiled search); the search alone and search + Hertz + FASTSIM
+with the NumPy contact search and patch geometry (reference search, combine, patch_creepages)
+in place of the compiled ones. The JSON also counts, per wheelset solve, the
 FASTSIM launches, NORM and TANG solves and gap-kernel launches.
 Usage: python benchmarks/bench_wheelset.py [--quick]
 """

@@ -67,11 +67,11 @@ def test_mu_is_read_once_and_checked_for_exact_wheelsets():
         _parse("mu = 2.5")
 
 
-def test_profile_tables_are_built_once_per_profile(monkeypatch):
-    # The gap kernel's profile tables depend on the profiles alone: a step with four wheels, a
-    # grid grown on one of them (a one-wheel launch) and the next step must build the S1002 and
-    # UIC60 tables once each, and every slot must hold its profile's table (as profile_table
-    # builds it; exact equality: copies).
+def test_profile_tables_are_built_once_per_profile():
+    # The gap kernel's profile tables depend on the profiles alone: surfaces.profile_table
+    # builds one per profile and step and hands out that same (read-only) table afterwards;
+    # a step with four wheels, a grid grown on one of them (a one-wheel launch) and the next
+    # step must hold it in every slot (exact equality: copies into the stacked tables).
     import math
 
     import numpy as np
@@ -82,14 +82,9 @@ def test_profile_tables_are_built_once_per_profile(monkeypatch):
     from railti.model.surfaces import profile_table
 
     wheel, rail = s1002(), uic60(math.atan(1 / 40))
-    built = []
-
-    def counting(profile):
-        built.append(profile)
-        return profile_table(profile)
-
-    monkeypatch.setattr(ec, "profile_table", counting)
-    monkeypatch.setattr(ec, "_PROFILE_TABLES", {})
+    first = profile_table(wheel)
+    assert profile_table(wheel) is first and not first[0].flags.writeable
+    assert profile_table(s1002()) is not first  # another profile object: its own table
 
     def job():
         return ec.WheelJob(pose=None, velocity=None, omega=None, previous=[], name="w",
@@ -101,6 +96,6 @@ def test_profile_tables_are_built_once_per_profile(monkeypatch):
     for jobs in (four, four[:1], four):
         tables = ec._tables(jobs, [box] * len(jobs))
         assert tables[0].shape[0] == len(jobs) == tables[3].shape[0]
-    assert built == [wheel, rail]
-    assert np.array_equal(tables[0][3], profile_table(wheel)[0])
+    assert profile_table(wheel) is first
+    assert np.array_equal(tables[0][3], first[0])
     assert np.array_equal(tables[3][2], profile_table(rail)[0])

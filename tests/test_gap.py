@@ -51,7 +51,9 @@ def _rail_grid(p, n=24, d=2e-4):
 def test_kernels_match_numpy_reference(track, irregular):
     # Two patches of different sizes (tread at 5 mm, a second grid at another shift) in one
     # launch; the reference solves the same equations in NumPy (vectorised, cold start; the
-    # kernel warm-starts along a row). Both converged to 1e-13 m: agreement to 1e-12 m.
+    # kernel warm-starts along a column). Both converged to 1e-13 m: agreement to 1e-12 m in h
+    # and normals; the partner point (α [rad], y_w [m]) to 1e-10, its conditioning being that
+    # of h over the wheel's curvature (observed 4e-16).
     tables = _tables(track, irregular)
     pose1, (p1,) = _loaded(track, -0.005, -0.012)
     pose2, (p2,) = _loaded(track, -0.009, -0.0216)
@@ -77,6 +79,7 @@ def test_kernels_match_numpy_reference(track, irregular):
         assert np.all(itw[k] >= 0)
         np.testing.assert_allclose(hw[k], eh, atol=1e-12)
         np.testing.assert_allclose(nw[k], en, atol=1e-12)
+        np.testing.assert_allclose(pw[k], ep, atol=1e-10)
 
 
 def test_cylinder_on_plane_closed_form():
@@ -217,6 +220,51 @@ def test_coarse_rows_match_numpy_reference(track, dx):
                                                     tables)
         assert np.all(iters >= 0)
         np.testing.assert_allclose(h[0], expected, rtol=0, atol=atol)
+        if dx == 5e-4 and tol == 1e-11:
+            assert np.mean(iters == 0) > 0.8  # the coarse warm loop did run (0.90 measured)
+
+
+def test_warm_path_on_a_yawed_flange(track):
+    # A flange grid (contact angle ~1.2 rad) at yaw 0.025 rad, 100 rows at 0.2 mm and the
+    # default tolerance 1e-11 m: most points take the warm path (start from the cubic along the
+    # column, kept wheel-profile interval, chord step), which the residual check alone cannot
+    # guard where the interval is reused wrongly; against the cold-started reference (1e-13 m):
+    # 1e-12 m (2.4e-14 measured). Columns beyond the rail profile report failure (k < 0) at
+    # once, as the reference finds no point there either.
+    tables = _tables(track)
+    pose = Pose(0.0085, 0.0, 0.0, 0.025)
+    patches = search_contacts(track, pose)
+    vertical = solve_vertical(patches, 30000.0, MATERIAL)
+    pose = replace(pose, vertical=vertical)
+    (p,) = [q for q in combine(track, Pose(0.0085, 0.0, 0.0, 0.025), patches, vertical)
+            if q.contact_angle > 1.0]
+    n, d = 100, 2e-4
+    c = math.cos(p.contact_angle)
+    grid = (p.point[0] - n / 2 * d, d, p.y_rail - 20 * d * c, d * c, n, 40)
+    row = kernel_row(track, pose, grid)[None]
+    h, _n, _partner, iters = kgap.gap_from_rail(row, tables)
+    expected = ref.gap_from_rail(kernel_row(track, pose, grid, tol=1e-13)[None], tables)[0][0]
+    ok = iters[0] >= 0
+    assert np.mean(iters[0][ok] == 0) > 0.7  # the warm path carried the grid (0.79 measured)
+    np.testing.assert_allclose(h[0][ok], expected[ok], rtol=0, atol=1e-12)
+    assert not np.any(np.abs(expected[~ok]) < 1e-2)  # failed points: no plausible gap there
+
+
+def test_serial_and_parallel_kernels_agree(track):
+    # The wrapper runs grids below 30 000 points on the serial kernel; both kernels deal the
+    # same columns to the same tasks, so they must agree bit for bit (on a grid the suite's
+    # callers would never send to the parallel one).
+    tables = _tables(track)
+    pose, (p,) = _loaded(track, -0.005, -0.012)
+    rows = np.stack([kernel_row(track, pose, _rail_grid(p, 40)),
+                     kernel_row(track, pose, _rail_grid(p, 33))])
+    outs = []
+    for serial in (True, False):
+        (nx, ny, flat, flat_iters), views = kgap._outputs(rows)
+        kgap._gap(kgap._FROM_RAIL, serial, 0, 4, nx, ny, rows, *tables, flat, flat_iters)
+        outs.append(views)
+    for a, b in zip(*outs):
+        assert np.array_equal(a, b)
 
 
 def test_relaunch_equals_the_plain_kernel_call(track):

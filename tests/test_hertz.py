@@ -115,13 +115,22 @@ def test_bad_input_is_named(args):
         hertz.solve_force(*args, STEEL_82)
 
 
-@pytest.mark.parametrize("ratio", [1.0001, 1.01, 1.0101, 1.3, 4.0, 23.0, 917.0, 9.9e5, 1e6,
-                                   3e6])
+@pytest.mark.parametrize("ratio", [1.0100001, 1.0101, 1.3, 4.0, 23.0, 917.0, 9.9e5, 999_999.0])
 def test_secant_from_the_table_finds_brents_root(ratio):
-    # The eccentricity is found by secant steps from an interpolated table of roots (inside
-    # ratio 1.01 ... 1e6) and by Brent's method outside; both solve the same equation to 1e-14
-    # in t = logit(e²), so (e², g²) agree to a few 1e-13 relative (t up to ~30: rtol terms).
+    # Inside the table (ratio 1.01 ... 1e6, its edges excluded) the eccentricity is found by
+    # secant steps from the interpolated roots; Brent's method solves the same equation to
+    # 1e-14 in t = logit(e²), so (e², g²) agree to a few 1e-13 relative (t up to ~30).
+    v_grid, _t = hertz._start_table()
+    assert v_grid[0] < math.log(math.log(ratio)) < v_grid[-1]  # the secant path is taken
     m, g2 = hertz._eccentricity(1.0, ratio)
     m_ref, g2_ref = hertz._logit_to_m(hertz._root_bracketed(ratio))
     assert m == pytest.approx(m_ref, rel=1e-12) and g2 == pytest.approx(g2_ref, rel=1e-12)
+    assert hertz._curvature_ratio(m, g2) == pytest.approx(ratio, rel=1e-12)
+
+
+@pytest.mark.parametrize("ratio", [1.0001, 1.01, 1e6, 3e6])
+def test_eccentricity_at_and_beyond_the_table_edges(ratio):
+    # At and beyond the table's edges Brent's method answers: the curvature ratio of the
+    # ellipse found must be the one asked for (the defining equation, independent of t).
+    m, g2 = hertz._eccentricity(1.0, ratio)
     assert hertz._curvature_ratio(m, g2) == pytest.approx(ratio, rel=1e-12)

@@ -124,18 +124,27 @@ def test_kernel_tables_stack_each_surface_into_its_own_slot():
     # with zeros after their own extent: slot k must hold surface k's table unchanged, as
     # produced on its own by profile_table / RailSurface.table (exact equality: copies).
     from railti.model.surfaces import kernel_tables, stack_padded
+    from railti.model.surfaces import WHEEL_TABLE_SIZE
     rough = RailSurface(RAIL, corrugation=[Corrugation(0.06, 2e-5)])
     boxes = [(0.0, 0.02, -0.01, 0.01, 2.5e-4), (0.0, 0.05, -0.02, 0.02, 2.5e-4)]
+    # two wheel profiles of different table lengths: the shorter one is padded, slots not swapped
+    from railti.model.profiles import Profile
+    keep = WHEEL.points_y > -0.03
+    short = Profile(WHEEL.points_y[keep], WHEEL.points_z[keep], "wheel")
     wt, wm, wirr, rt, rm, rirr, rirr_meta = kernel_tables(
-        [WheelSurface(WHEEL, 0.46), WheelSurface(WHEEL, 0.46, harmonics=[Harmonic(3, 1e-4)])],
+        [WheelSurface(short, 0.46), WheelSurface(WHEEL, 0.46, harmonics=[Harmonic(3, 1e-4)])],
         [rough, RailSurface(RAIL)], boxes)
+    short_tab, short_meta = profile_table(short)
     wheel_tab, wheel_meta = profile_table(WHEEL)
     rail_tab, rail_meta = profile_table(RAIL)
-    n = max(wheel_tab.shape[0], rail_tab.shape[0])
+    assert short_tab.shape[0] < wheel_tab.shape[0]
     assert wt.shape == (2, wheel_tab.shape[0], 2) and np.array_equal(wt[1], wheel_tab)
-    assert np.array_equal(wm, np.stack([wheel_meta, wheel_meta])) and rt.shape[1] <= n
+    assert np.array_equal(wt[0, :short_tab.shape[0]], short_tab)
+    assert not np.any(wt[0, short_tab.shape[0]:])
+    assert np.array_equal(wm, np.stack([short_meta, wheel_meta]))
+    assert rt.shape[1] == rail_tab.shape[0]
     assert np.array_equal(rt[0], rail_tab) and np.array_equal(rm[1], rail_meta)
-    assert wirr.shape == (2, 8192, 2) and not np.any(wirr[0])
+    assert wirr.shape == (2, WHEEL_TABLE_SIZE, 2) and not np.any(wirr[0]) and np.any(wirr[1])
     grid, meta = rough.table(*boxes[0])
     assert grid.shape == (81, 81) and rirr.shape == (2, 81, 81)
     assert np.array_equal(rirr[0], grid) and np.array_equal(rirr_meta[0], meta)

@@ -448,8 +448,24 @@ def test_scalar_locus_point_equals_the_array_locus(track, monkeypatch):
     assert np.count_nonzero(np.isfinite(loc.gap)) > 40
 
 
+def test_two_point_wheel_meets_its_load_in_two_solves(track, monkeypatch):
+    # The load iteration's first Newton step takes each Hertz patch's normal-force sensitivity
+    # from its depth (wheelset_forces._next_tangential_share): on the two-point wheel of
+    # test_two_point_contact it lands within the 1e-4 tolerance, so a second solve meets the
+    # load (the proportional-scaling step of before needed a third), also on a canted track.
+    from railti.model import wheelset_forces
+
+    monkeypatch.setitem(wheelset_forces._VERTICAL_ITERATIONS, "hertz", 2)
+    for cant in (0.0, 0.1):
+        res = solve_wheel(track, MATERIAL, Pose(-0.005, 0.0, -0.0003554, -0.012),
+                          Motion(2.0, 4.3353637), "right", ContactSettings(),
+                          vertical_force=1e4, cant=cant)
+        assert len(res.patches) == 2
+        assert res.force_level[2] == pytest.approx(1e4, rel=1e-4)
+
+
 def test_unmet_vertical_load_is_a_solver_error(track, monkeypatch):
-    # The two-point wheel of test_two_point_contact needs 3 Hertz + FASTSIM solves to meet its
+    # The two-point wheel of test_two_point_contact needs 2 Hertz + FASTSIM solves to meet its
     # load to 1e-4; allowed one, the iteration must fail loudly and name the wheel.
     from railti.errors import SolverError
     from railti.model import wheelset_forces

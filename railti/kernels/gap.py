@@ -21,21 +21,31 @@ Tables (all float64, C-contiguous):
   uniform grid, bilinear (zero outside).
 
 Per patch p a row of ``params`` (P, 27): C_WR row-major (0–8), x_wcg (9–11), b (12), r0 (13),
-grid x0, dx, y0, dy (14–17; for h_w: α0, dα, y_w0, dy), nx, ny (18–19), wheel table, rail table
-(20–21), Newton tolerance [m] (22), iteration limit (23), spare (24–26).
+grid corner x0, dx, y0, dy (14–17, points at x0 + (i + ½) dx, y0 + (j + ½) dy; for h_w: α0,
+dα, y_w0, dy), nx, ny (18–19), wheel table, rail table (20–21), Newton tolerance [m] (22),
+iteration limit (23), spare (24–26).
 Outputs (P, nx_max, ny_max[, k]): h [m], the unit normal (rail normal for h_r, wheel normal
 for h_w, rail coordinates), the partner point (α, y_w) for h_r or (x_r, y_r) for h_w, and the
-Newton iteration count k (k + 1 evaluations of the residual; negative when not converged).
+Newton iteration count k (about k + 1 evaluations of the residual, one more after a warm start
+that missed; negative when not converged, e.g. h_r columns beyond the rail profile). For h_w a
+wheel normal that misses the rail, or a column beyond the wheel profile, converges onto the
+tables' ±1 km fill values (k ≥ 0, |h| ~ 1 km), as in the NumPy reference.
 
-One launch covers every grid point of every patch. The columns (patch, column j) are dealt in
-blocks of consecutive columns to a few tasks per thread that run in parallel; along a column
+One launch covers every grid point of every patch: below 30 000 points in all on one serial
+task (cheaper than waking the thread pool), else the columns (patch, column j) are dealt in
+blocks of consecutive columns to a few tasks per thread that run in parallel; results do not
+depend on that (the same columns per task) but on the thread count, through the task count,
+by rounding (6e-16 m). Along a column
 (x for h_r, α for h_w) the points are serial, each started from the cubic extrapolation of the
 last four solutions. Since the surfaces are nearly cylindrical in that direction, the start
-usually meets the tolerance at once (k = 0: one evaluation and one step, kept), the profile
+usually meets the tolerance at once on smooth surfaces (k = 0: one evaluation and one step,
+kept; a short-wave corrugation's bilinear table puts kinks into h along x, and then most points
+need the iteration), the profile
 table of the column is read once, and cos/sin α follow by rotations instead of trigonometric
 calls. For h_r such a warm point costs one evaluation of the residual at its start and a
 chord step with the inverse Jacobian of a point at most four rows back (refreshed every fourth
-row); the wheel profile's table interval is kept as a cubic in y_d. The first rows of an h_r
+row, every row on grids coarser than 0.8e-3 r0); the wheel profile's table interval is kept as
+a cubic in y_d. The first rows of an h_r
 column, and points after a failure, start from the solutions of the previous columns at the
 same row (cubic across the columns) where the task solved them, else cold (the wheel point in
 the direction of the rail point from the axle). A point that misses the tolerance at its start
@@ -307,7 +317,7 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                     # Eq. 8 in the wheelset frame: x_l + h n_l = (R cos α, y_d, R sin α) with
                     # x_l = C_WRᵀ(x_r − x_wcg), n_l = C_WRᵀ n_r; cos/sin α carried by rotations
                     Ct = C.transpose()
-                    z, dz, _inside = _hermite(rail_tab, rail_meta, tr, v, 1.0e3)
+                    z, dz, on_rail = _hermite(rail_tab, rail_meta, tr, v, 1.0e3)
                     rough = rail_irr_meta[tr, 2] >= 2.0 and rail_irr_meta[tr, 5] >= 2.0
                     # without irregularity the rail normal is that of the column's profile point
                     # and x_l moves along C_WRᵀ e_x
@@ -336,6 +346,14 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                     refresh = 4 if fine else 1  # rows between inverse Jacobians of the chord step
                     misses = 0  # warm starts in a row that missed the tolerance (coarse grids)
                     i = 0
+                    if not on_rail:
+                        # a column beyond the rail profile's table: no rail surface along it
+                        # (its points would each iterate max_iter times towards the table's
+                        # 1 km fill value: 17x the cost of a flange grid's other columns)
+                        while i < nx:
+                            _store(out, iters, m, (p * nx_max + i) * ny_max + j, 0.0, n, 0.0,
+                                   0.0, -1)
+                            i += 1
                     while i < nx:
                         # a point of the first rows, or one whose warm start missed the
                         # tolerance: a start, then the damped Newton iteration

@@ -373,28 +373,12 @@ def _gaps(track: Track, jobs: list[WheelJob], plans, d: float, label: str = "") 
         st.gap = checked_gap(h[k], iters[k], st.grid, f"{label}exact contact, wheel {jobs[w].name}, gap kernel")
 
 
-#: id(profile) -> (profile, its profile_table): a table depends on its profile alone (the
-#: profile is held so that its id is not reused while the entry lives)
-_PROFILE_TABLES: dict[int, tuple] = {}
-_PROFILE_TABLES_MAX = 16
-
-
-def _profile_table(profile) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`railti.model.surfaces.profile_table` of ``profile``, built once per profile."""
-    entry = _PROFILE_TABLES.get(id(profile))
-    if entry is None:
-        if len(_PROFILE_TABLES) >= _PROFILE_TABLES_MAX:
-            _PROFILE_TABLES.clear()
-        entry = _PROFILE_TABLES[id(profile)] = (profile, profile_table(profile))
-    return entry[1]
-
-
 def _tables(jobs: list[WheelJob], boxes) -> tuple:
     """The gap kernel's tables, table k being job k's: the wheel and rail profile tables (each
     profile's built once), this step's wheel irregularity and rail irregularity over box k
     (x0, x1, y0, y1, step) [m]."""
-    wheel_tab, wheel_meta = stack_profile_tables([_profile_table(j.wheel.profile) for j in jobs])
-    rail_tab, rail_meta = stack_profile_tables([_profile_table(j.rail.profile) for j in jobs])
+    wheel_tab, wheel_meta = stack_profile_tables([profile_table(j.wheel.profile) for j in jobs])
+    rail_tab, rail_meta = stack_profile_tables([profile_table(j.rail.profile) for j in jobs])
     rail_irr, rail_irr_meta = stack_rail_irregularities([j.rail.table(*box) for j, box in zip(jobs, boxes)])
     return (wheel_tab, wheel_meta, np.stack([j.wheel.table() for j in jobs]), rail_tab, rail_meta,
             rail_irr, rail_irr_meta)

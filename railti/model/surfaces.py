@@ -15,6 +15,7 @@ Hermite / bilinear tables of :mod:`railti.kernels.gap`.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -233,12 +234,22 @@ def _band(y: np.ndarray, lo: float, hi: float, taper: float):
     return w, dw
 
 
+_PROFILE_TABLES: "weakref.WeakKeyDictionary[Profile, dict]" = weakref.WeakKeyDictionary()
+
+
 def profile_table(profile: Profile, step: float = PROFILE_TABLE_STEP):
-    """(table (n, 2) of z and dz/dy, meta [y0, dy, n]) of a profile's envelope for the kernel."""
-    lo, hi = profile.y_range
-    n = int(math.floor((hi - lo) / step)) + 1
-    y = lo + step * np.arange(n)
-    return np.stack([profile.z(y), profile.z(y, 1)], axis=-1), np.array([lo, step, float(n)])
+    """(table (n, 2) of z and dz/dy, meta [y0, dy, n]) of a profile's envelope for the kernel;
+    built once per profile and step (it depends on nothing else), read-only."""
+    per_step = _PROFILE_TABLES.setdefault(profile, {})
+    if step not in per_step:
+        lo, hi = profile.y_range
+        n = int(math.floor((hi - lo) / step)) + 1
+        y = lo + step * np.arange(n)
+        table = np.stack([profile.z(y), profile.z(y, 1)], axis=-1)
+        meta = np.array([lo, step, float(n)])
+        table.flags.writeable = meta.flags.writeable = False
+        per_step[step] = (table, meta)
+    return per_step[step]
 
 
 def stack_padded(arrays: list[np.ndarray]) -> np.ndarray:

@@ -241,7 +241,8 @@ def _next_tangential_share(st: dict, load: float, estimate: bool) -> None:
         # Newton: a larger T lowers the load left to the normal forces; with Hertz patches
         # N_i ∝ d_i^(3/2) on one vertical position u (d_i = u − offset_i), so
         # dN_i/dT = w_i du/dT, w_i = 3N_i / (2 d_i), du/dT = −1 / Σ w_j cos(γ_j + φ)
-        # (one patch: dN/dT = −1/cos(γ + φ); two: the deeper one takes less of the change)
+        # (one patch: dN/dT = −1/cos(γ + φ); of two, the deeper takes a smaller share of the
+        # change than of the load)
         w = [1.5 * p.normal_force / p.penetration for p in patches]
         du = -1.0 / sum(wi * math.cos(p.contact_angle + tilt) for wi, p in zip(w, patches))
         d_out = sum(p.fs_slope * wi * du * math.sin(p.contact_angle + tilt)

@@ -112,7 +112,6 @@ class TableAtNu(NamedTuple):
     hi: float
 
 
-@lru_cache(maxsize=8)
 def table_at_nu(nu: float) -> TableAtNu:
     """Kalker's table at Poisson's ratio ν (0 ≤ ν ≤ 0.5, else InputError), cached per ν.
 
@@ -120,7 +119,11 @@ def table_at_nu(nu: float) -> TableAtNu:
     :func:`creepage_coefficient_array` and FASTSIM's flexibilities (the per-step hot path) all
     look a/b up in it.
     """
-    nu = float(nu)
+    return _table_at_nu(float(nu))  # any real scalar (a NumPy 0-d array too) keys the cache
+
+
+@lru_cache(maxsize=8)
+def _table_at_nu(nu: float) -> TableAtNu:
     if not 0.0 <= nu <= 0.5:
         raise InputError(f"Kalker coefficients are tabulated for 0 <= nu <= 0.5, got {nu:g}")
     ratios, inverse = _table()
