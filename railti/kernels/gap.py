@@ -246,6 +246,21 @@ def _store(out: ti.template(), iters: ti.template(), m: int, k: int, h: float, n
 
 
 @ti.func
+def _rail_point(rail_irr: ti.template(), rail_irr_meta: ti.template(), tr: int, rough: bool,
+                base, ex, ez, Ct, dz: float, x: float, v: float, n, nl):
+    """(x_l, n, n_l) of the rail point at (x, v) of an h_r column in the wheelset frame:
+    x_l = base + x C_WRᵀe_x, moved by N_irr along C_WRᵀe_z and its normal tilted by the
+    irregularity's slopes on a rough rail; the column's n, n_l as they are on a smooth one."""
+    xl = base + x * ex
+    if rough:
+        irr, gx, gy = _bilinear(rail_irr, rail_irr_meta, tr, x, v)
+        n = ti.Vector([-gx, dz - gy, 1.0], dt=ti.f64).normalized()
+        nl = Ct @ n
+        xl += irr * ez
+    return xl, n, nl
+
+
+@ti.func
 def _from_columns(out: ti.template(), m: int, k: int, b: float, across: int):
     """(α, y_d, h) at output point k extrapolated from the solutions at the ``across`` (1–4)
     points before it in the output order (the previous columns of its row), read back from the
@@ -359,12 +374,8 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                         # tolerance: a start, then the damped Newton iteration
                         k_out = (p * nx_max + i) * ny_max + j
                         x = u0 + (i + 0.5) * du
-                        xl = base + x * ex
-                        if rough:
-                            irr, gx, gy = _bilinear(rail_irr, rail_irr_meta, tr, x, v)
-                            n = ti.Vector([-gx, dz - gy, 1.0], dt=ti.f64).normalized()
-                            nl = Ct @ n
-                            xl += irr * ez
+                        xl, n, nl = _rail_point(rail_irr, rail_irr_meta, tr, rough, base, ex, ez,
+                                                Ct, dz, x, v, n, nl)
                         it = -1
                         k0 = 0
                         # solutions at this row in the previous columns (the same patch)
@@ -444,12 +455,8 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                         # after two such points in a row (grids too coarse for the start)
                         while known == 4 and misses < 2 and i < nx:
                             x = u0 + (i + 0.5) * du
-                            xl = base + x * ex
-                            if rough:
-                                irr, gx, gy = _bilinear(rail_irr, rail_irr_meta, tr, x, v)
-                                n = ti.Vector([-gx, dz - gy, 1.0], dt=ti.f64).normalized()
-                                nl = Ct @ n
-                                xl += irr * ez
+                            xl, n, nl = _rail_point(rail_irr, rail_irr_meta, tr, rough, base, ex,
+                                                    ez, Ct, dz, x, v, n, nl)
                             e = _extrapolate(q0, q1, q2, q3, 4)
                             step = e[0] - alpha_c
                             if ti.abs(step) >= step_limit:
