@@ -474,3 +474,22 @@ def test_unmet_vertical_load_is_a_solver_error(track, monkeypatch):
     with pytest.raises(SolverError, match="right wheel's vertical force misses 10000 N"):
         solve_wheel(track, MATERIAL, Pose(-0.005, 0.0, -0.0003554, -0.012), Motion(2.0, 4.3353637),
                     "right", ContactSettings(), vertical_force=1e4)
+
+
+def test_lifted_wheel_reports_its_clearance(track):
+    # A prescribed vertical position 1 mm above where the wheel carries 1 N (1 N: a Hertz
+    # approach of ~0.1 µm) gives no patches, zero force and a clearance of 1 mm (to 1 µm: the
+    # approach at 1 N); the CLI prints it instead of an empty table.
+    from railti.commands.wheelset import _wheel_json, format_table
+
+    pose = Pose(-0.002, 0.0, 0.0, 0.0)
+    touching = solve_wheel(track, MATERIAL, pose, Motion(2.0), "left", ContactSettings(),
+                           vertical_force=1.0)
+    res = solve_wheel(track, MATERIAL, replace(pose, vertical=touching.vertical + 1e-3),
+                      Motion(2.0), "left", ContactSettings())
+    assert res.patches == [] and not np.any(res.force_track)
+    assert res.clearance == pytest.approx(1e-3, abs=1e-6)
+    assert touching.clearance is None
+    out = {"positions": [{"lateral": pose.lateral, "yaw": 0.0, "wheels": {"left": _wheel_json(res)}}],
+           "elapsed_s": 0.0, "settings": {"normal": "hertz", "tangential": "fastsim"}}
+    assert "lifted off the rail, 1.000 mm of clearance" in format_table(out)

@@ -109,11 +109,13 @@ def _wheel_json(res) -> dict:
             "pmax": p.pmax, "n_contact": int(p.n_contact), "n_adhesion": int(p.n_adhesion),
             "a": p.a, "b": p.b, "penetration": p.penetration})
     return {"patches": patches, "force_track": [float(f) for f in res.force_track],
-            "force_level": [float(f) for f in res.force_level], "vertical": res.vertical}
+            "force_level": [float(f) for f in res.force_level], "vertical": res.vertical,
+            "clearance": res.clearance}
 
 
 def format_table(out: dict) -> str:
-    """One line per patch: position, wheel, contact point, angle, creepages, forces."""
+    """One line per patch: position, wheel, contact point, angle, creepages, forces; one per
+    wheel lifted off the rail, with its clearance."""
     head = (f"{'y_ws':>6} {'yaw':>6} {'wheel':>5} | {'y_rail':>7} {'y_wheel':>7} {'angle':>7} "
             f"{'r':>8} | {'xi':>9} {'eta':>9} {'phi':>8} | {'FN':>7} {'FX':>7} {'FS':>7} "
             f"{'MN':>7} {'pmax':>6} {'ncon':>5}")
@@ -123,6 +125,10 @@ def format_table(out: dict) -> str:
     lines = [head, units, "-" * len(head)]
     for pos in out["positions"]:
         for side, wheel in pos["wheels"].items():
+            if wheel.get("clearance") is not None:
+                lines.append(f"{pos['lateral'] * 1e3:6.2f} {pos['yaw'] * 1e3:6.2f} {side:>5} | "
+                             f"no contact: lifted off the rail, "
+                             f"{wheel['clearance'] * 1e3:.3f} mm of clearance")
             for p in wheel["patches"]:
                 xi, eta, phi = p["creepage"]
                 lines.append(

@@ -96,7 +96,9 @@ class ContactSettings:
 class WheelResult:
     """One wheel: its patches (in the wheel's left-type contact frames), the force of the rail
     on the wheel in the track frame [N] and the vertical position used [m]; force_level the
-    force in the level frame of a canted track (y horizontal, z along the true vertical)."""
+    force in the level frame of a canted track (y horizontal, z along the true vertical);
+    clearance [m]: for a wheel without contact (lifted off the rail at a prescribed vertical
+    position) its smallest rigid gap to the rail, else None."""
 
     side: str
     patches: list[Patch]
@@ -104,6 +106,7 @@ class WheelResult:
     vertical: float
     pose: Pose = field(default_factory=Pose)
     force_level: np.ndarray | None = None
+    clearance: float | None = None
 
 
 def solve_wheel(track: Track, material: ContactMaterial, pose: Pose, motion: Motion, side: str,
@@ -210,10 +213,13 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
         force = sum((p.force_track() for p in st["patches"]), np.zeros(3))
         if side == "right":
             force = force * np.array([1.0, -1.0, 1.0])
+        clearance = None
+        if not st["patches"] and st["candidates"]:
+            clearance = min(p.gap0 for p in st["candidates"]) + st["vertical"]
         out[side] = WheelResult(side=side, patches=st["patches"], force_track=force,
                                 vertical=st["vertical"],
                                 pose=replace(pose, vertical=st["vertical"]),
-                                force_level=level_frame(force, cant))
+                                force_level=level_frame(force, cant), clearance=clearance)
     return out
 
 
