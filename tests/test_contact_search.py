@@ -108,10 +108,10 @@ def test_search_equals_the_reference_search(track):
 
 
 def test_both_wheels_in_one_launch_equal_single_searches(track):
-    # search_wheels solves several wheels in one launch: each wheel's result must be that of
+    # ContactSearch solves several wheels in one launch: each wheel's result must be that of
     # its own search (jobs are independent; exact equality).
     pose = wr.Pose(-0.005, 0.0, -0.0003554, -0.012)
-    both = wr.search_wheels(track, [pose, pose.mirrored()])
+    both = wr.ContactSearch(track, [pose, pose.mirrored()]).candidates
     for side_pose, patches in zip((pose, pose.mirrored()), both):
         alone = wr.search_contacts(track, side_pose)
         assert [p.y_wheel for p in patches] == [p.y_wheel for p in alone]

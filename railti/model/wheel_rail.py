@@ -403,15 +403,9 @@ def _run_locus(track: Track, poses: list[Pose], y_w: np.ndarray,
 def search_contacts(track: Track, pose: Pose, step: float = 5.0e-5,
                     window: float = 1.0e-3) -> list[Patch]:
     """Potential contact points of a left-type wheel: local minima of the vertical gap within
-    ``window`` [m] of the deepest one; ``gap0`` at vertical = 0 (:func:`search_wheels`)."""
-    return search_wheels(track, [pose], step, window)[0]
-
-
-def search_wheels(track: Track, poses: list[Pose], step: float = 5.0e-5,
-                  window: float = 1.0e-3) -> list[list[Patch]]:
-    """:func:`search_contacts` for several left-type wheels (e.g. both wheels of a wheelset,
-    the right one mirrored) in one kernel launch (:class:`ContactSearch`)."""
-    return ContactSearch(track, poses, step, window).candidates
+    ``window`` [m] of the deepest one; ``gap0`` at vertical = 0 (:class:`ContactSearch`, which
+    searches several wheels in one launch)."""
+    return ContactSearch(track, [pose], step, window).candidates[0]
 
 
 class ContactSearch:
