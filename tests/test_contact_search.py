@@ -162,3 +162,21 @@ def test_patches_equal_combine_and_creepages(track, distance):
                 assert (a.A, a.B, a.gap0) == (b.A, b.B, b.gap0)  # the kept candidate's data
     # overlapping intervals merge at any distance (6 here); tread and flange only at 25 mm
     assert merged >= (6 if distance < 0.01 else 7)
+
+
+def test_more_points_than_the_kernel_keeps_is_a_solver_error(track):
+    # A rail head with 20 µm waves of 1 mm: dozens of local gap minima within the 1 mm window.
+    # The kernel keeps MAX_FOUND (16): beyond that the search must say so, with the count
+    # the NumPy reference finds, rather than drop points silently.
+    from railti.errors import SolverError
+    from railti.kernels.contact_search import MAX_FOUND
+    from railti.model.profiles import Profile
+
+    r = read_simpack(data_path("MBench_UIC60_v3.prr"))
+    head = np.abs(r.y) < 0.02
+    z = r.z + np.where(head, 2e-5 * np.sin(2 * np.pi * r.y / 1.0e-3), 0.0)
+    wavy = wr.Track(wheel=track.wheel, rail=Profile(r.y, z, "rail"))
+    n = len(wr.search_contacts_reference(wavy, wr.Pose()))
+    assert n > MAX_FOUND
+    with pytest.raises(SolverError, match=f"{n} potential contact points"):
+        wr.search_contacts(wavy, wr.Pose())
