@@ -493,3 +493,14 @@ def test_lifted_wheel_reports_its_clearance(track):
     out = {"positions": [{"lateral": pose.lateral, "yaw": 0.0, "wheels": {"left": _wheel_json(res)}}],
            "elapsed_s": 0.0, "settings": {"normal": "hertz", "tangential": "fastsim"}}
     assert "lifted off the rail, 1.000 mm of clearance" in format_table(out)
+
+
+def test_pose_at_vertical_keeps_its_rotation():
+    # at_vertical moves the pose vertically and hands its computed rotation on (the rotation
+    # does not depend on the vertical position): equal to a freshly computed one, bit for bit.
+    pose = Pose(0.003, 0.0, -0.002, 0.011)
+    rotation = pose.rotation()
+    moved = pose.at_vertical(-0.4601)
+    assert moved == Pose(0.003, -0.4601, -0.002, 0.011)
+    assert moved.rotation() is rotation
+    assert np.array_equal(rotation, Pose(0.003, -0.4601, -0.002, 0.011).rotation())

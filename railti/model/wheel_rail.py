@@ -85,6 +85,14 @@ class Pose:
     def mirrored(self) -> "Pose":
         return Pose(-self.lateral, self.vertical, -self.roll, -self.yaw)
 
+    def at_vertical(self, vertical: float) -> "Pose":
+        """This pose at another vertical position [m], keeping its rotation matrix if it has
+        been computed (it does not depend on the vertical position)."""
+        new = Pose(self.lateral, vertical, self.roll, self.yaw)
+        if "_rotation" in self.__dict__:
+            new.__dict__["_rotation"] = self.__dict__["_rotation"]
+        return new
+
     def rotation(self) -> np.ndarray:
         """C_WR = R_z(yaw) R_x(roll), wheelset → track frame (3, 3), read-only (computed
         once per pose)."""

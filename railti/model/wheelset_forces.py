@@ -162,7 +162,7 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
             if vertical_force is not None:
                 st["vertical"] = solve_vertical(st["candidates"], vertical_force, material,
                                                 st["tangential_vertical"], st["tilt"])
-            st["here"] = replace(st["pose"], vertical=st["vertical"])
+            st["here"] = st["pose"].at_vertical(st["vertical"])
         if fresh:  # the patches of all wheels in one launch
             found = search.patches([state[side]["vertical"] for side in wheels],
                                    [state[side]["motion"] for side in wheels],
@@ -218,7 +218,7 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
             clearance = min(p.gap0 for p in st["candidates"]) + st["vertical"]
         out[side] = WheelResult(side=side, patches=st["patches"], force_track=force,
                                 vertical=st["vertical"],
-                                pose=replace(pose, vertical=st["vertical"]),
+                                pose=pose.at_vertical(st["vertical"]),
                                 force_level=level_frame(force, cant), clearance=clearance)
     return out
 
