@@ -10,9 +10,8 @@ output).
 
 Configurations: Hertz + FASTSIM (the default), Hertz + Kalker linear (no FASTSIM launch),
 Hertz + FASTSIM on rigid track (no FE windows). Baseline, in the same process: the contact
-search of railti.model.wheelset_forces.solve_wheelset (Python locus search per wheel,
-tested against CONTACT) for the same eight wheels at the same positions, per contact
-evaluation; the simulation makes four evaluations per step (three RK4 stages and the end of
+of railti.model.wheelset_forces.solve_wheelset (the compiled contact search, tested against
+CONTACT) for the same eight wheels at the same positions, per contact evaluation; the simulation makes four evaluations per step (three RK4 stages and the end of
 the step, whose forces load the rails and serve as the next first stage), which gives the
 real-time factor that a run calling it would have for the contact alone.
 
