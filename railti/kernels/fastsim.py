@@ -290,7 +290,9 @@ def run_packed(buf: np.ndarray, nx, ny) -> np.ndarray:
     if n:
         buf[:, C_NX] = nx
         buf[:, C_NY] = ny
-        serial = float(np.dot(buf[:, C_NX], buf[:, C_NY])) < SERIAL_ELEMENTS
+        elements = n * nx * ny if isinstance(nx, int) and isinstance(ny, int) \
+            else float(np.dot(buf[:, C_NX], buf[:, C_NY]))
+        serial = elements < SERIAL_ELEMENTS
         launch = _LAUNCHERS.get((id(buf), serial))
         if launch is None or launch.arrays[0] is not buf:
             launch = _LAUNCHERS[id(buf), serial] = BoundLaunch(_fastsim_serial if serial else _fastsim_parallel, buf)

@@ -154,5 +154,6 @@ def solve_batch(a, b, normal_force, creepage, mu, speed, G: float, nu: float, *,
     creepage, n = _batch_size(creepage)
     buf = packed_buffer(n)
     _fill_rows(buf, a, b, normal_force, creepage, mu, speed, G, nu, scale, bound, flexibility)
-    return run_packed(buf, np.asarray(nx, dtype=np.int64), np.asarray(ny, dtype=np.int64)
-                      )[:, :6].copy()
+    if not (isinstance(nx, int) and isinstance(ny, int)):  # one grid per patch
+        nx, ny = np.asarray(nx, dtype=np.int64), np.asarray(ny, dtype=np.int64)
+    return run_packed(buf, nx, ny)[:, :6].copy()
