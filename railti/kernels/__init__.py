@@ -153,8 +153,8 @@ class Relaunch:
             if np.ndarray not in signature:
                 captured = _capture(self.kernel, self.templates + args)
                 setters = _scalar_setters(self.kernel, len(self.templates), len(args))
-                self._entries[signature] = (captured and setters is not None) and \
-                    (*captured, setters, [None] * len(args))
+                self._entries[signature] = None if captured is None or setters is None \
+                    else (*captured, setters, [None] * len(args))
             return
         if entry is None:
             self.kernel(*self.templates, *args)

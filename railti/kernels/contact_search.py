@@ -32,8 +32,9 @@ Arrays (J, n_max): ``y_w`` [m] the slices; ``theta`` [rad] in: starting angles (
 start), out: the locus angles; ``out`` (J, n_max, 5): vertical gap at vertical = 0 [m] (NaN:
 no locus point), x, y of the point in the track frame [m], rail profile coordinate y_r [m],
 rail slope dz_r/dy at y_r [-] (NaN without a locus point; θ, x, y, y_r are then those of the
-iteration's last angle, as in the NumPy reference). ``found`` (J, MAX_FOUND, len(FOUND)) and ``count`` (J,) the
-contact points (count may exceed MAX_FOUND: then only the first are stored).
+iteration's last angle, as in the NumPy reference). ``found`` (J, MAX_FOUND, len(FOUND)) and
+``count`` (J,) the contact points (count may exceed MAX_FOUND: then only the first are
+stored).
 
 The jobs run one after another in one serial task: a sweep of a few thousand slices takes
 ~0.1 ms, about what handing a parallel loop to the thread pool costs here.
@@ -164,13 +165,14 @@ def _slice(params: ti.template(), job: int, rail: ti.template(), R: float, yw: f
 def _point(params: ti.template(), job: int, wheel: ti.template(), rail: ti.template(),
            yw: float, th: float):
     """The locus point of one slice yw from angle θ (binary interval searches): returns
-    (found, θ, x, y, y_r, gap)."""
+    (found, θ, x, y, y_r, gap, the slice's radius R)."""
     zw, _w1, _w2, on_wheel, _kw = _spline(wheel, ti.cast(params[job, 15], ti.i32), yw, -1)
+    R = params[job, 12] + zw
     found, x, y, y_r, gap = False, 0.0, 0.0, 0.0, ti.math.nan
     if on_wheel:
         found, th, _c, _s, x, y, y_r, gap, _slope, _kr = _slice(
-            params, job, rail, params[job, 12] + zw, yw, th, ti.cos(th), ti.sin(th), -1)
-    return found, th, x, y, y_r, gap
+            params, job, rail, R, yw, th, ti.cos(th), ti.sin(th), -1)
+    return found, th, x, y, y_r, gap, R
 
 
 @ti.func
@@ -226,18 +228,18 @@ def _search(params: ti.template(), job: int, wheel: ti.template(), rail: ti.temp
         if g1 < _HUGE and g1 <= g0 and g1 < g2 and g1 <= deepest + params[job, 18]:
             if m < MAX_FOUND:
                 y1 = _parabola_min(y_w[job, k], step, g0, g1, g2)
-                ok_m, _t, _x, _y, _yr, gm = _point(params, job, wheel, rail, y1 - stencil,
+                ok_m, _t, _x, _y, _yr, gm, _R = _point(params, job, wheel, rail, y1 - stencil,
                                                    _sampled_theta(theta, job, n, y0, step,
                                                                   y1 - stencil))
-                ok_c, _t, _x, _y, _yr, gc = _point(params, job, wheel, rail, y1,
+                ok_c, _t, _x, _y, _yr, gc, _R = _point(params, job, wheel, rail, y1,
                                                    _sampled_theta(theta, job, n, y0, step, y1))
-                ok_p, _t, _x, _y, _yr, gp = _point(params, job, wheel, rail, y1 + stencil,
+                ok_p, _t, _x, _y, _yr, gp, _R = _point(params, job, wheel, rail, y1 + stencil,
                                                    _sampled_theta(theta, job, n, y0, step,
                                                                   y1 + stencil))
                 y2 = y1
                 if ok_m and ok_c and ok_p:
                     y2 = _parabola_min(y1, stencil, gm, gc, gp)
-                ok, th, x, y, y_r, gap = _point(params, job, wheel, rail, y2,
+                ok, th, x, y, y_r, gap, _R = _point(params, job, wheel, rail, y2,
                                                 _sampled_theta(theta, job, n, y0, step, y2))
                 _patch(params, job, wheel, rail, found, m, ok, y2, th, x, y, y_r, gap)
             m += 1
@@ -477,13 +479,10 @@ def _patches_at(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
             lo, hi = patches[job, i, 1], patches[job, i, 2]
             y_ref, angle = _reference(y_w, out, job, n, lo, hi, vertical, cand[job, c, 0],
                                       cand[job, c, 2])
-            ok, th, x, y, y_r, _gap = _point(params, job, wheel, rail, y_ref,
-                                             _sampled_theta(theta, job, n, y0, step, y_ref))
+            ok, th, x, y, y_r, _gap, R = _point(params, job, wheel, rail, y_ref,
+                                                _sampled_theta(theta, job, n, y0, step, y_ref))
             z_r, _z1, _z2, _on_rail, _kr = _spline(rail, ti.cast(params[job, 16], ti.i32),
                                                    y_r, -1)
-            z_w, _w1, _w2, _on_wheel, _kw = _spline(wheel, ti.cast(params[job, 15], ti.i32),
-                                                    y_ref, -1)
-            R = params[job, 12] + z_w
             # rigid creepages at the wheel point (railti.model.contact.creepage)
             wheel_point = C @ ti.Vector([R * ti.sin(th), params[job, 11] + y_ref,
                                          -R * ti.cos(th)], dt=ti.f64) + centre

@@ -35,8 +35,6 @@ matrix each step; the implicit rule has no bound and costs one banded solve.)
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import scipy.linalg as sl
 import scipy.sparse as sp

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 import weakref
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -326,8 +326,8 @@ _SLOPE_STEP = 1e-3  # relative load step of FASTSIM's dF_s/dN
 
 def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactSettings,
              slopes: bool = False) -> None:
-    """FASTSIM on the given patches (all wheels) in one launch, strips of the element size on each.
-    ``slopes``: also each patch at a 0.1 % larger load (its Hertz ellipse scaled by
+    """FASTSIM on the given patches (all wheels) in one launch, strips of the element size on
+    each patch. ``slopes``: also each patch at a 0.1 % larger load (its Hertz ellipse scaled by
     (1.001)^(1/3), the same grid and creepages) in the same launch, for ``Patch.fs_slope``."""
     if not patches:
         return
