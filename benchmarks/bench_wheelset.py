@@ -40,7 +40,8 @@ from railti.model.profiles import Profile  # noqa: E402
 from railti.model.surfaces import RailSurface, WheelSurface, kernel_tables  # noqa: E402
 from railti.model.wheel_rail import (Motion, Pose, Track, combine, kernel_row,  # noqa: E402
                                      search_contacts, solve_vertical)
-from railti.model.wheelset_forces import ContactSettings, gap_grids, solve_wheelset  # noqa: E402
+from railti.model.patch_gaps import gap_grids  # noqa: E402
+from railti.model.wheelset_forces import ContactSettings, solve_wheelset  # noqa: E402
 
 STEEL = Material.from_G_nu(8.2e10, 0.28)
 MATERIAL = ContactMaterial.of(STEEL, STEEL)

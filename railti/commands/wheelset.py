@@ -148,7 +148,7 @@ def _record(path: str, track, case, solved) -> None:
     import numpy as np
     import rerun as rr
 
-    from railti.model.wheelset_forces import gap_grids
+    from railti.model.patch_gaps import gap_grids
 
     rec = rr.RecordingStream("railti")
     rec.save(path)

@@ -420,6 +420,73 @@ def _reference(y_w: ti.template(), out: ti.template(), job: int, n: int, lo: flo
     return y_ref, a_ref
 
 
+@ti.func
+def _wheel_patches(params: ti.template(), wheel: ti.template(), rail: ti.template(),
+                   y_w: ti.template(), theta: ti.template(), out: ti.template(),
+                   cand: ti.template(), job: int, vertical: float, distance: float,
+                   n_cand: int, velocity, omega, patches: ti.template()) -> int:
+    """The contact patches of wheel ``job`` at ``vertical`` [m] (wheel_rail.combine, rule
+    "contact", then wheel_rail.patch_creepages) as rows of ``patches[job]`` (columns PATCH);
+    ``velocity``, ``omega`` the wheelset's (3-vectors, track frame). Returns their count."""
+    n = ti.cast(params[job, 13], ti.i32)
+    # the penetrating candidates with their intervals, sorted by interval start (stable)
+    m = 0
+    for c in range(n_cand):
+        if cand[job, c, 1] + vertical < 0.0:
+            lo, hi = _interval(y_w, out, job, n, cand[job, c, 0], vertical)
+            i = m
+            while i > 0 and patches[job, i - 1, 1] > lo:
+                for col in ti.static(range(3)):
+                    patches[job, i, col] = patches[job, i - 1, col]
+                i -= 1
+            patches[job, i, 0], patches[job, i, 1], patches[job, i, 2] = c, lo, hi
+            m += 1
+    # merge those whose intervals overlap or lie within ``distance``; the deeper keeps
+    merged = 0
+    for i in range(m):
+        c = ti.cast(patches[job, i, 0], ti.i32)
+        lo, hi = patches[job, i, 1], patches[job, i, 2]
+        if merged > 0 and lo <= patches[job, merged - 1, 2] + distance:
+            q = ti.cast(patches[job, merged - 1, 0], ti.i32)
+            keep = q
+            if cand[job, c, 1] < cand[job, q, 1]:
+                keep = c
+            patches[job, merged - 1, 0] = keep
+            patches[job, merged - 1, 1] = ti.min(lo, patches[job, merged - 1, 1])
+            patches[job, merged - 1, 2] = ti.max(hi, patches[job, merged - 1, 2])
+        else:
+            patches[job, merged, 0], patches[job, merged, 1] = c, lo
+            patches[job, merged, 2] = hi
+            merged += 1
+    y0, step = y_w[job, 0], _grid_step(y_w, job, n)
+    C = ti.Matrix([[params[job, 0], params[job, 1], params[job, 2]],
+                   [params[job, 3], params[job, 4], params[job, 5]],
+                   [params[job, 6], params[job, 7], params[job, 8]]], dt=ti.f64)
+    centre = ti.Vector([0.0, params[job, 9], vertical], dt=ti.f64)
+    for i in range(merged):
+        c = ti.cast(patches[job, i, 0], ti.i32)
+        lo, hi = patches[job, i, 1], patches[job, i, 2]
+        y_ref, angle = _reference(y_w, out, job, n, lo, hi, vertical, cand[job, c, 0],
+                                  cand[job, c, 2])
+        ok, th, x, y, y_r, _gap, R = _point(params, job, wheel, rail, y_ref,
+                                            _sampled_theta(theta, job, n, y0, step, y_ref))
+        z_r, _z1, _z2, _on_rail, _kr = _spline(rail, ti.cast(params[job, 16], ti.i32),
+                                               y_r, -1)
+        # rigid creepages at the wheel point (railti.model.contact.creepage)
+        wheel_point = C @ ti.Vector([R * ti.sin(th), params[job, 11] + y_ref,
+                                     -R * ti.cos(th)], dt=ti.f64) + centre
+        ca, sa = ti.cos(angle), ti.sin(angle)
+        v = velocity + omega.cross(wheel_point - centre)
+        slip_x = v[0]
+        speed = ti.abs(velocity[0]) - 0.5 * slip_x
+        values = ti.Vector([c, lo, hi, -(cand[job, c, 1] + vertical), y_ref, y_r, th, x, y,
+                            -z_r, angle, R, slip_x / speed, (v[1] * ca + v[2] * sa) / speed,
+                            (-omega[1] * sa + omega[2] * ca) / speed, speed, ok], dt=ti.f64)
+        for col in ti.static(range(len(PATCH))):
+            patches[job, i, col] = values[col]
+    return merged
+
+
 @ti.kernel
 def _patches_at(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                 wheel: ti.types.ndarray(dtype=ti.f64, ndim=2),
@@ -431,70 +498,14 @@ def _patches_at(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                 state: ti.types.ndarray(dtype=ti.f64, ndim=2),
                 patches: ti.types.ndarray(dtype=ti.f64, ndim=3),
                 count: ti.types.ndarray(dtype=ti.i32, ndim=1)):
-    """The contact patches of each wheel at its vertical position (wheel_rail.combine, rule
-    "contact", then wheel_rail.patch_creepages)."""
+    """The contact patches of each wheel at its vertical position (:func:`_wheel_patches`)."""
     ti.loop_config(serialize=True)
     for job in range(params.shape[0]):
-        n = ti.cast(params[job, 13], ti.i32)
-        vertical, distance = state[job, 0], state[job, 1]
-        # the penetrating candidates with their intervals, sorted by interval start (stable)
-        m = 0
-        for c in range(ti.cast(state[job, 2], ti.i32)):
-            if cand[job, c, 1] + vertical < 0.0:
-                lo, hi = _interval(y_w, out, job, n, cand[job, c, 0], vertical)
-                i = m
-                while i > 0 and patches[job, i - 1, 1] > lo:
-                    for col in ti.static(range(3)):
-                        patches[job, i, col] = patches[job, i - 1, col]
-                    i -= 1
-                patches[job, i, 0], patches[job, i, 1], patches[job, i, 2] = c, lo, hi
-                m += 1
-        # merge those whose intervals overlap or lie within ``distance``; the deeper keeps
-        merged = 0
-        for i in range(m):
-            c = ti.cast(patches[job, i, 0], ti.i32)
-            lo, hi = patches[job, i, 1], patches[job, i, 2]
-            if merged > 0 and lo <= patches[job, merged - 1, 2] + distance:
-                q = ti.cast(patches[job, merged - 1, 0], ti.i32)
-                keep = q
-                if cand[job, c, 1] < cand[job, q, 1]:
-                    keep = c
-                patches[job, merged - 1, 0] = keep
-                patches[job, merged - 1, 1] = ti.min(lo, patches[job, merged - 1, 1])
-                patches[job, merged - 1, 2] = ti.max(hi, patches[job, merged - 1, 2])
-            else:
-                patches[job, merged, 0], patches[job, merged, 1] = c, lo
-                patches[job, merged, 2] = hi
-                merged += 1
-        count[job] = merged
-        y0, step = y_w[job, 0], _grid_step(y_w, job, n)
-        C = ti.Matrix([[params[job, 0], params[job, 1], params[job, 2]],
-                       [params[job, 3], params[job, 4], params[job, 5]],
-                       [params[job, 6], params[job, 7], params[job, 8]]], dt=ti.f64)
-        centre = ti.Vector([0.0, params[job, 9], vertical], dt=ti.f64)
-        velocity = ti.Vector([state[job, 3], state[job, 4], state[job, 5]], dt=ti.f64)
-        omega = ti.Vector([state[job, 6], state[job, 7], state[job, 8]], dt=ti.f64)
-        for i in range(merged):
-            c = ti.cast(patches[job, i, 0], ti.i32)
-            lo, hi = patches[job, i, 1], patches[job, i, 2]
-            y_ref, angle = _reference(y_w, out, job, n, lo, hi, vertical, cand[job, c, 0],
-                                      cand[job, c, 2])
-            ok, th, x, y, y_r, _gap, R = _point(params, job, wheel, rail, y_ref,
-                                                _sampled_theta(theta, job, n, y0, step, y_ref))
-            z_r, _z1, _z2, _on_rail, _kr = _spline(rail, ti.cast(params[job, 16], ti.i32),
-                                                   y_r, -1)
-            # rigid creepages at the wheel point (railti.model.contact.creepage)
-            wheel_point = C @ ti.Vector([R * ti.sin(th), params[job, 11] + y_ref,
-                                         -R * ti.cos(th)], dt=ti.f64) + centre
-            ca, sa = ti.cos(angle), ti.sin(angle)
-            v = velocity + omega.cross(wheel_point - centre)
-            slip_x = v[0]
-            speed = ti.abs(velocity[0]) - 0.5 * slip_x
-            values = ti.Vector([c, lo, hi, -(cand[job, c, 1] + vertical), y_ref, y_r, th, x, y,
-                                -z_r, angle, R, slip_x / speed, (v[1] * ca + v[2] * sa) / speed,
-                                (-omega[1] * sa + omega[2] * ca) / speed, speed, ok], dt=ti.f64)
-            for col in ti.static(range(len(PATCH))):
-                patches[job, i, col] = values[col]
+        count[job] = _wheel_patches(
+            params, wheel, rail, y_w, theta, out, cand, job, state[job, 0], state[job, 1],
+            ti.cast(state[job, 2], ti.i32),
+            ti.Vector([state[job, 3], state[job, 4], state[job, 5]], dt=ti.f64),
+            ti.Vector([state[job, 6], state[job, 7], state[job, 8]], dt=ti.f64), patches)
 
 
 _LAUNCH_PATCHES = Relaunch(_patches_at)

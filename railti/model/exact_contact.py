@@ -73,7 +73,7 @@ from railti.model.track_contact import RailInputs, StageTimes, TabulatedContact
 from railti.model.vehicle import ContactForces, WheelsetKinematics
 from railti.model.wheel_rail import (Patch, Pose, Track, _slice_points, combine, kernel_row,
                                      search_contacts)
-from railti.model.wheelset_forces import checked_gap
+from railti.model.patch_gaps import checked_gap
 
 SIDES = ("left", "right")
 MIRROR = np.array([1.0, -1.0, 1.0])          # a vector under y -> -y
@@ -214,7 +214,7 @@ class _WheelSamples:
 
 def required_shape(p: Patch, d: float) -> tuple[int, int, float]:
     """Elements (nx, ny) a patch needs and the tangent coordinate s_c [m] of its centre: the
-    extent of :func:`railti.model.wheelset_forces.patch_grid` (x over ±1.25 √(2Rδ) + 2d, y over
+    extent of :func:`railti.model.patch_gaps.patch_grid` (x over ±1.25 √(2Rδ) + 2d, y over
     the penetrated interval widened by 30 % and 3 elements each side)."""
     half_x = 1.25 * math.sqrt(2.0 * p.rolling_radius * max(p.penetration, 1e-9)) + 2 * d
     width = p.interval[1] - p.interval[0]

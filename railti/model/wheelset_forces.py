@@ -32,18 +32,17 @@ z up along −g).
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from railti.errors import InputError, SolverError
 from railti.model.contact import fastsim, hertz
-from railti.model.contact.grid import Grid
 from railti.model.materials import ContactMaterial
-from railti.model.surfaces import RailSurface, WheelSurface, kernel_tables
+from railti.model.patch_gaps import gap_grids
+from railti.model.surfaces import RailSurface, WheelSurface
 from railti.model.wheel_rail import (ContactSearch, Motion, Patch, Pose, Track,
-                                     hertz_stiffness, kernel_row, solve_vertical,
+                                     hertz_stiffness, solve_vertical,
                                      wheelset_velocities)
 
 NORMAL_METHODS = ("hertz", "exact")
@@ -354,85 +353,7 @@ def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactS
         p.n_adhesion = int(round(n_adh * cell / d ** 2))
 
 
-# -- exact contact: gap grid, NORM, TANG -------------------------------------------------------
-
-def patch_grid(track: Track, pose: Pose, p: Patch, element_size: float) -> Grid:
-    """Potential contact grid of a patch in its tangent plane, centred on its reference point
-    along x: x over ±1.25·√(2Rδ) (the rigid overlap length), y (tangent coordinate) over the
-    penetrated interval mapped to the rail, widened by 30 % and 3 elements each side."""
-    d = element_size
-    half_x = 1.25 * math.sqrt(2.0 * p.rolling_radius * max(p.penetration, 1e-9)) + 2 * d
-    lo = (p.interval[0] - p.y_wheel) - 0.15 * (p.interval[1] - p.interval[0]) - 3 * d
-    hi = (p.interval[1] - p.y_wheel) + 0.15 * (p.interval[1] - p.interval[0]) + 3 * d
-    c = math.cos(p.contact_angle)
-    nx = max(int(math.ceil(2 * half_x / d)), 4)
-    ny = max(int(math.ceil((hi - lo) / (c * d))), 4)
-    return Grid(-0.5 * nx * d, lo / c, d, d, nx, ny)
-
-
-def gap_grids(track: Track, jobs, element_size: float,
-              wheel_surface: WheelSurface | None = None,
-              rail_surface: RailSurface | None = None):
-    """Undeformed distance h_r (nx, ny) and rail normals (nx, ny, 3) of every patch, in one
-    kernel launch. ``jobs``: (left-type pose, patch) pairs, any number of wheels. The grid's
-    tangent coordinate s maps to the rail profile as y_r = y_ref + s cosγ, its x to x_ref + x;
-    h is measured along the rail normal (Eq. 8)."""
-    from railti.kernels.gap import gap_from_rail
-
-    grids = [patch_grid(track, pose, p, element_size) for pose, p in jobs]
-    rows = []
-    box = [np.inf, -np.inf, np.inf, -np.inf]
-    for (pose, p), g in zip(jobs, grids):
-        c = math.cos(p.contact_angle)
-        x0 = p.point[0] + g.x0
-        y0 = p.y_rail + g.y0 * c
-        rows.append(kernel_row(track, pose, (x0, g.dx, y0, g.dy * c, g.nx, g.ny)))
-        box = [min(box[0], x0), max(box[1], x0 + g.nx * g.dx),
-               min(box[2], y0), max(box[3], y0 + g.ny * g.dy * c)]
-    if wheel_surface is None and rail_surface is None:
-        tables = _ideal_tables(track)
-    else:
-        wheel = wheel_surface or WheelSurface(track.wheel, track.nominal_radius)
-        rail = rail_surface or RailSurface(track.rail)
-        tables = kernel_tables([wheel], [rail], [(box[0], box[1], box[2], box[3],
-                                                  0.5 * element_size)])
-    h, normal, _partner, iters = gap_from_rail(np.stack(rows), tables)
-    return [(g, checked_gap(h[k], iters[k], g, f"gap kernel, patch {k}"), normal[k, :g.nx, :g.ny].copy())
-            for k, g in enumerate(grids)]
-
-
-_IDEAL_TABLES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
-def _ideal_tables(track: Track):
-    """The gap kernel's tables of the track's profiles without irregularities (they depend on
-    the two profiles only), built once per wheel and rail profile pair."""
-    per_wheel = _IDEAL_TABLES.setdefault(track.wheel, weakref.WeakKeyDictionary())
-    tables = per_wheel.get(track.rail)
-    if tables is None:
-        tables = per_wheel[track.rail] = kernel_tables(
-            [WheelSurface(track.wheel, track.nominal_radius)], [RailSurface(track.rail)],
-            [(0.0, 1.0, 0.0, 1.0, 1.0)])  # an ideal rail's table does not depend on its box
-    return tables
-
-
-def checked_gap(h: np.ndarray, iterations: np.ndarray, grid: Grid, where: str) -> np.ndarray:
-    """The gap (nx, ny) [m] of one patch from the gap kernel's padded rows h and iteration
-    counts (negative: no wheel point found along the rail normal). Such points are "far apart"
-    (gap 1 m) when no neighbour overlaps; next to the overlap they would silently drop contact,
-    so there they raise a SolverError whose message starts with ``where``."""
-    hk = h[:grid.nx, :grid.ny].copy()
-    failed = iterations[:grid.nx, :grid.ny] < 0
-    if failed.any():
-        overlap = np.pad(np.where(failed, 1.0, hk) < 0.0, 1)
-        near = overlap[:-2, 1:-1] | overlap[2:, 1:-1] | overlap[1:-1, :-2] | overlap[1:-1, 2:]
-        if np.any(failed & near):
-            raise SolverError(f"{where}: {int(np.sum(failed & near))} grid points next to the overlap "
-                              "found no wheel point along the rail normal")
-        hk[failed] = 1.0
-    return hk
-
-
+# -- exact contact: NORM, TANG on the gap grids -----------------------------------------------------
 
 def _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads=None,
            store: dict | None = None) -> None:
