@@ -10,6 +10,7 @@ file I/O, no model state, no printing. Nothing here imports :mod:`railti.model` 
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import threading
 from pathlib import Path
@@ -31,6 +32,12 @@ def thread_count() -> int:
         if n < 1:
             raise InputError(f"RAILTI_THREADS must be a positive integer, got {value!r}")
         return n
+    return _cores()
+
+
+@functools.cache
+def _cores() -> int:
+    """The machine's cores (os.cpu_count reads /sys: ~12 µs, on every FASTSIM and gap launch)."""
     return os.cpu_count() or 1
 
 

@@ -463,7 +463,7 @@ class ContactSearch:
         penetrate, merged where their penetrated intervals lie within ``distance`` [m], each
         at CONTACT's reference point with its rigid creepages from ``motions[j]``; copies of
         the candidates (their Hertz data kept), in the order :func:`combine` gives."""
-        from railti.kernels.contact_search import PATCH, STATE, patches_at
+        from railti.kernels.contact_search import STATE, patches_at
 
         if not len(verticals) == len(motions) == len(self.poses):
             raise ValueError(f"{len(self.poses)} wheels need as many vertical positions and "
@@ -473,24 +473,28 @@ class ContactSearch:
             velocity, omega = wheelset_velocities(self.track, pose, motion)
             state[j] = (vertical, distance, len(self.candidates[j]), *velocity, *omega)
         rows, count = patches_at(*self._arrays, self._cand, state)
-        out = []
-        for j, n in enumerate(count):
-            patches = []
-            for row in rows[j, :n]:
-                v = dict(zip(PATCH, row.tolist()))
-                if not v["ok"]:
-                    raise SolverError(f"no contact locus point at the reference slice y_w = "
-                                      f"{v['y_wheel'] * 1e3:.3f} mm of a patch")
-                patch = _updated(
-                    self.candidates[j][int(v["candidate"])],
-                    interval=(v["lo"], v["hi"]), penetration=v["penetration"],
-                    y_wheel=v["y_wheel"], y_rail=v["y_rail"], theta=v["theta"],
-                    point=np.array([v["x"], v["y"], v["z"]]), contact_angle=v["contact_angle"],
-                    rolling_radius=v["rolling_radius"], speed=v["speed"],
-                    creepage=np.array([v["xi"], v["eta"], v["phi"]]))
-                patches.append(patch)
-            out.append(patches)
-        return out
+        return [self.patches_from_rows(j, rows[j, :n]) for j, n in enumerate(count)]
+
+    def patches_from_rows(self, j: int, rows: np.ndarray) -> list[Patch]:
+        """Wheel j's patches from rows (n, len(PATCH)) of the patch kernel
+        (:data:`railti.kernels.contact_search.PATCH`): copies of the candidates they keep,
+        with the rows' interval, reference point, penetration and creepages."""
+        from railti.kernels.contact_search import PATCH
+
+        patches = []
+        for row in rows:
+            v = dict(zip(PATCH, row.tolist()))
+            if not v["ok"]:
+                raise SolverError(f"no contact locus point at the reference slice y_w = "
+                                  f"{v['y_wheel'] * 1e3:.3f} mm of a patch")
+            patches.append(_updated(
+                self.candidates[j][int(v["candidate"])],
+                interval=(v["lo"], v["hi"]), penetration=v["penetration"],
+                y_wheel=v["y_wheel"], y_rail=v["y_rail"], theta=v["theta"],
+                point=np.array([v["x"], v["y"], v["z"]]), contact_angle=v["contact_angle"],
+                rolling_radius=v["rolling_radius"], speed=v["speed"],
+                creepage=np.array([v["xi"], v["eta"], v["phi"]])))
+        return patches
 
 
 def _updated(patch: Patch, **changes) -> Patch:
