@@ -6,16 +6,18 @@ two-point contact).
    Taichi vs the NumPy reference; target <= 0.5 ms;
 2. contact search alone (both wheels, one launch of the compiled search) vs the NumPy
    reference search (railti.model.wheel_rail.search_contacts_reference);
-3. search + Hertz + FASTSIM per wheelset (vertical load solved for), and the same plus the gap
-   grids of the patches (one launch); target <= 1 ms; for reference also one pass at a
-   prescribed vertical position (no load iteration), with the gap grids;
+3. search + Hertz + FASTSIM per wheelset (vertical load solved for: the load iteration of both
+   wheels in one launch of railti.kernels.hertz_fastsim), and the same plus the gap grids of
+   the patches (one launch); target <= 1 ms; for reference also one pass at a prescribed
+   vertical position (no load iteration), with the gap grids;
 4. search + gap + NORM + TANG at 0.2 mm elements, vertical load prescribed; target <= 40 ms
    (CONTACT: about 75–115 ms per wheel, one thread, with its vertical-load iteration).
 Baseline side by side: the pipelines with the gap grids (3., 4.) with the NumPy gap reference in
 place of the kernel (and the compiled search); the search alone and search + Hertz + FASTSIM
 with the NumPy contact search and patch geometry (reference search, combine, patch_creepages)
-in place of the compiled ones. The JSON also counts, per wheelset solve, the
-FASTSIM launches, NORM and TANG solves and gap-kernel launches.
+and the Python load iteration (solve_wheelset(compiled=False): one FASTSIM launch per solve)
+in place of the compiled ones. The JSON also counts, per wheelset solve, the compiled Hertz +
+FASTSIM launches, FASTSIM launches, NORM and TANG solves and gap-kernel launches.
 Usage: python benchmarks/bench_wheelset.py [--quick]
 """
 
@@ -32,6 +34,7 @@ from _common import print_table, time_call, write_json  # noqa: E402
 
 from railti.io.profiles import data_path, read_simpack  # noqa: E402
 from railti.kernels import gap as kgap  # noqa: E402
+from railti.kernels import hertz_fastsim as khertz  # noqa: E402
 from railti.kernels import gap_reference, thread_count  # noqa: E402
 from railti.model import wheel_rail, wheelset_forces  # noqa: E402
 from railti.model.contact import norm, tang  # noqa: E402
@@ -105,9 +108,12 @@ def _numpy_gap():
 
 
 def _counts(fn) -> dict:
-    """Solver calls of one ``fn()``: FASTSIM launches, NORM and TANG solves, gap launches."""
-    calls = {"fastsim_launches": 0, "norm_solves": 0, "tang_solves": 0, "gap_launches": 0}
-    patched = [(wheelset_forces.fastsim, "solve_batch", "fastsim_launches"),
+    """Solver calls of one ``fn()``: compiled Hertz + FASTSIM and FASTSIM launches, NORM and
+    TANG solves, gap launches."""
+    calls = {"hertz_fastsim_launches": 0, "fastsim_launches": 0, "norm_solves": 0,
+             "tang_solves": 0, "gap_launches": 0}
+    patched = [(khertz, "solve", "hertz_fastsim_launches"),
+               (wheelset_forces.fastsim, "solve_batch", "fastsim_launches"),
                (norm, "solve_normal", "norm_solves"), (tang, "solve_steady", "tang_solves"),
                (kgap, "gap_from_rail", "gap_launches")]
     originals = [getattr(mod, name) for mod, name, _key in patched]
@@ -157,9 +163,9 @@ def main(quick: bool = False) -> None:
     def search_numpy():
         return _NumpySearch(track, [POSE, POSE.mirrored()]).candidates
 
-    def hertz():
+    def hertz(compiled=True):
         return solve_wheelset(track, MATERIAL, POSE, MOTION, ContactSettings("hertz", "fastsim"),
-                              vertical_force=1e4)
+                              vertical_force=1e4, compiled=compiled)
 
     def hertz_with_gap():
         res = hertz()
@@ -201,8 +207,8 @@ def main(quick: bool = False) -> None:
                                         time_call(search_numpy, min_time=min_time,
                                                   max_repeats=50))
     with _numpy_search():
-        baseline["search+Hertz+FASTSIM"] = ("numpy search", time_call(
-            hertz, min_time=min_time, max_repeats=50))
+        baseline["search+Hertz+FASTSIM"] = ("numpy search, python", time_call(
+            lambda: hertz(compiled=False), min_time=min_time, max_repeats=50))
 
     targets = {"gap kernel 2x100x100": 0.5e-3, "search+gap+Hertz+FASTSIM": 1e-3,
                "search+gap+NORM+TANG": 40e-3}

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railti.errors import InputError, SolverError
+from railti.model import hertz_fastsim
 from railti.model.contact import fastsim, hertz
 from railti.model.materials import ContactMaterial
 from railti.model.patch_gaps import gap_grids
@@ -122,13 +123,15 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
                    wheels: tuple[str, ...] = ("left", "right"),
                    wheel_surface: WheelSurface | None = None,
                    rail_surface: RailSurface | None = None,
-                   cant: float = 0.0) -> dict[str, WheelResult]:
+                   cant: float = 0.0, compiled: bool = True) -> dict[str, WheelResult]:
     """Contact of the wheels of one wheelset position. With ``vertical_force`` [N per wheel]
     each wheel's vertical position is solved for its own load (roll as given); otherwise
     ``pose.vertical`` is used. ``cant`` [rad]: roll φ of the track frame (positive raises the
     left rail), which turns the direction of the vertical force (module docstring). All
-    patches of all wheels share one gap-kernel launch (exact normal) or one FASTSIM launch
-    (Hertz)."""
+    patches of all wheels share one gap-kernel launch (exact normal); with the Hertz normal
+    solver the whole load iteration of all wheels is one launch
+    (:mod:`railti.model.hertz_fastsim`) unless ``compiled`` is False (the Python iteration,
+    its reference)."""
     for side in wheels:
         if side not in ("left", "right"):
             raise InputError(f"wheel side must be 'left' or 'right', got {side!r}")
@@ -148,6 +151,41 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
         state[side] = dict(pose=pose_m, motion=motion_m, candidates=candidates,
                            vertical=pose_m.vertical, tangential_vertical=0.0, patches=[],
                            tilt=cant if side == "left" else -cant)
+    if settings.normal == "hertz" and compiled:
+        if vertical_force is not None and not vertical_force > 0:
+            raise InputError(f"vertical_force must be > 0 N, got {vertical_force!r}")
+        solved = hertz_fastsim.solve(
+            search, material, settings.mu, settings.element_size,
+            [state[side]["motion"] for side in wheels], [state[side]["tilt"] for side in wheels],
+            [state[side]["vertical"] for side in wheels], vertical_force,
+            _VERTICAL_ITERATIONS["hertz"], _LOAD_TOL, list(wheels))
+        for side, (patches, vertical) in zip(wheels, solved):
+            state[side]["patches"], state[side]["vertical"] = patches, vertical
+    else:
+        _load_iteration(track, material, settings, vertical_force, search, state,
+                        wheel_surface, rail_surface)
+    out = {}
+    for side, st in state.items():
+        force = sum((p.force_track() for p in st["patches"]), np.zeros(3))
+        if side == "right":
+            force = force * np.array([1.0, -1.0, 1.0])
+        clearance = None
+        if not st["patches"] and st["candidates"]:
+            clearance = min(p.gap0 for p in st["candidates"]) + st["vertical"]
+        out[side] = WheelResult(side=side, patches=st["patches"], force_track=force,
+                                vertical=st["vertical"],
+                                pose=pose.at_vertical(st["vertical"]),
+                                force_level=level_frame(force, cant), clearance=clearance)
+    return out
+
+
+def _load_iteration(track: Track, material: ContactMaterial, settings: ContactSettings,
+                    vertical_force: float | None, search: ContactSearch, state: dict,
+                    wheel_surface: WheelSurface | None, rail_surface: RailSurface | None) -> None:
+    """The solves of :func:`solve_wheelset` in Python (all methods; the compiled Hertz +
+    FASTSIM iteration's reference): each wheel's ``state`` gets its patches and vertical
+    position."""
+    wheels = list(state)
     exact = settings.normal == "exact"
     iterations = (_VERTICAL_ITERATIONS[settings.normal] + int(exact)) \
         if vertical_force is not None else 1
@@ -207,19 +245,6 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
                           f"{'/'.join(pending)} wheel's vertical force misses {vertical_force:g} N "
                           f"by {worst:.3g} N after {iterations} solves (tolerance "
                           f"{_LOAD_TOL * vertical_force:.3g} N)")
-    out = {}
-    for side, st in state.items():
-        force = sum((p.force_track() for p in st["patches"]), np.zeros(3))
-        if side == "right":
-            force = force * np.array([1.0, -1.0, 1.0])
-        clearance = None
-        if not st["patches"] and st["candidates"]:
-            clearance = min(p.gap0 for p in st["candidates"]) + st["vertical"]
-        out[side] = WheelResult(side=side, patches=st["patches"], force_track=force,
-                                vertical=st["vertical"],
-                                pose=pose.at_vertical(st["vertical"]),
-                                force_level=level_frame(force, cant), clearance=clearance)
-    return out
 
 
 def _next_tangential_share(st: dict, load: float, estimate: bool) -> None:

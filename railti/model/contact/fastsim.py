@@ -66,6 +66,16 @@ def _inverse_creepage_coefficients(a_over_b: np.ndarray, nu: float) -> list[np.n
     return [1.0 / C[:, 0], 1.0 / C[:, 1], 1.0 / C[:, 2]]
 
 
+def flexibilities(a: np.ndarray, b: np.ndarray, G: float, nu: float) -> np.ndarray:
+    """L1, L2, L3 [m³/N] (n, 3) of Kalker's simplified theory (module docstring) for ellipses
+    of semi-axes a, b (n,) [m]."""
+    g = a / b
+    r11, r22, r23 = _inverse_creepage_coefficients(g, nu)
+    k12 = 8.0 / (3.0 * G)
+    return np.column_stack([a * r11 * k12, a * r22 * k12,
+                            a * np.sqrt(g) * r23 * (math.pi / (4.0 * G))])  # π a² / (4G √(ab) C23)
+
+
 def _fill_rows(rows: np.ndarray, a, b, normal_force, creepage, mu, speed, G: float, nu: float,
                scale, bound: str, flexibility: str) -> None:
     """Write the kernel parameters of len(rows) patches into rows[:, :N_PARAMS] (see
@@ -81,12 +91,7 @@ def _fill_rows(rows: np.ndarray, a, b, normal_force, creepage, mu, speed, G: flo
     rows[:, 11], rows[:, 12] = scale
     rows[:, 13] = 1.0 if bound == "elliptic" else 0.0
     a, b = rows[:, 0], rows[:, 1]
-    g = a / b
-    r11, r22, r23 = _inverse_creepage_coefficients(g, nu)
-    k12 = 8.0 / (3.0 * G)
-    rows[:, 7] = a * r11 * k12
-    rows[:, 8] = a * r22 * k12
-    rows[:, 9] = a * np.sqrt(g) * r23 * (math.pi / (4.0 * G))          # π a² / (4 G √(ab) C23)
+    rows[:, 7:10] = flexibilities(a, b, G, nu)
     if flexibility == "weighted":
         L = rows[:, 7:10]
         c = np.sqrt(a * b)

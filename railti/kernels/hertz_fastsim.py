@@ -1,0 +1,304 @@
+"""Hertz + FASTSIM contact of wheels on rails under their vertical load: the whole load
+iteration of every wheel in one serial launch.
+
+Per wheel (a job of :mod:`railti.kernels.contact_search`, whose search arrays it reads) the
+kernel repeats, as the Python load iteration of
+:func:`railti.model.wheelset_forces.solve_wheelset` (its reference) does step for step:
+
+1. the vertical position at which the Hertz springs of the wheel's candidates carry the load
+   less T, the vertical share of the tangential forces (Newton on the depth u with
+   N = K (d cosγ)^(3/2) per candidate, d = u − offset; :func:`railti.model.wheel_rail.solve_vertical`);
+2. the patches there (:func:`railti.kernels.contact_search._wheel_patches`);
+3. their normal forces, the Hertz shares K (δ cosγ)^(3/2) scaled so that Σ N cos(γ+φ) equals
+   the load less T (φ the tilt of gravity, the cant), and their Hertz ellipses from the kept
+   candidate's solution at 1 N (a, b ∝ N^(1/3));
+4. FASTSIM on each patch (:func:`railti.kernels.fastsim._patch`, strips of the element size,
+   8–400 per axis), on the first solve also at a 0.1 % larger load for dF_s/dN;
+5. the next T (a Newton step with those slopes, then secant steps on T' − T), until
+   |Σ (N cos(γ+φ) + F_s sin(γ+φ)) − load| <= tol · load.
+
+Without a load (``load`` <= 0) one pass at the given vertical position, N = (δ cosγ/δ1)^(3/2)
+from the rigid overlap.
+
+Arrays: the search's ``params``, ``wheel``, ``rail``, ``y_w``, ``theta``, ``out``, ``cand``;
+``unit`` (J, MAX_FOUND, len(UNIT)) per candidate its Hertz solution at 1 N and FASTSIM
+flexibilities at that size; ``state`` (J, len(STATE)) per wheel; ``settings``
+(len(SETTINGS),); out: ``patches`` (J, MAX_FOUND, len(PATCH)) the final patches,
+``forces`` (J, MAX_FOUND, len(FORCES)), ``result`` (J, len(RESULT)); ``work``
+(J · 2 · MAX_FOUND, fastsim.ROW) FASTSIM's packed rows.
+"""
+
+import numpy as np
+
+from railti.kernels import Relaunch, runtime
+from railti.kernels.contact_search import MAX_FOUND, PATCH, _wheel_patches
+from railti.kernels.fastsim import C_NX, C_NY, C_TOTALS, ROW
+from railti.kernels.fastsim import _patch as _fastsim_row
+
+ti = runtime()
+
+# per candidate: Hertz stiffness K [N/m^1.5]; semi-axes a, b [m] and approach δ1 [m] at 1 N;
+# FASTSIM flexibilities L1, L2, L3 [m³/N] of that ellipse (∝ its size: scaled by N^(1/3));
+# 1 if the candidate is Hertzian (A, B > 0), else 0
+UNIT = ("stiffness", "a", "b", "approach", "L1", "L2", "L3", "hertzian")
+# per wheel: vertical position [m] (given, or where a load is solved for), vertical load [N]
+# (<= 0: none, one pass at the given position), tilt φ of gravity from the track z axis
+# [rad], candidates, wheelset velocity (3) [m/s] and angular velocity (3) [rad/s]
+STATE = ("vertical", "load", "tilt", "candidates", "vx", "vy", "vz", "wx", "wy", "wz")
+# friction coefficient, element size [m] of the FASTSIM strips, solves at most, relative load
+# tolerance, relative load step of dF_s/dN
+SETTINGS = ("mu", "element_size", "solves", "tolerance", "slope_step")
+# per patch: normal force [N], semi-axes a, b [m], peak pressure [Pa], forces fx, fs [N] and
+# moment mn [N m] of the rail on the wheel (contact frame), contact and adhesion elements of
+# FASTSIM's grid counted on the element size (not rounded), dF_s/dN [-] (NaN unless this
+# solve computed it)
+FORCES = ("normal_force", "a", "b", "pmax", "fx", "fs", "mn", "n_contact", "n_adhesion",
+          "fs_slope")
+# per wheel: vertical position [m], patches, status (below), detail (the status's number),
+# solves made, vertical force − load [N] of the last solve
+RESULT = ("vertical", "count", "status", "detail", "solves", "residual")
+OK = 0
+NO_NORMAL_LOAD = 1   # detail: T [N], the tangential forces carry the whole load
+STEEP_NORMAL = 2     # detail: the largest |γ + φ| [rad] of the candidates
+NOT_CONVERGED_VERTICAL = 3
+TOO_DEEP = 4         # detail: depth [m] (> 20 mm)
+NOT_HERTZIAN = 5     # detail: patch index
+NO_LOCUS = 6         # detail: patch index
+NOT_CONVERGED_LOAD = 7
+MAX_DEPTH = 0.02     # m
+# the columns the kernel reads of a patch row (contact_search.PATCH)
+_CAND, _PEN, _ANGLE, _XI, _SPEED, _OK = (PATCH.index(name) for name in (
+    "candidate", "penetration", "contact_angle", "xi", "speed", "ok"))
+
+
+@ti.func
+def _vertical(cand: ti.template(), unit: ti.template(), job: int, n_cand: int, target: float,
+              tilt: float):
+    """(status, detail, vertical [m]) at which the candidates' Hertz springs carry ``target``
+    [N] along the tilted vertical (wheel_rail.solve_vertical)."""
+    status, detail = OK, 0.0
+    gmin = 1.0e30
+    for c in range(n_cand):
+        gmin = ti.min(gmin, cand[job, c, 1])
+    top = -gmin
+    deepest, worst = 0.0, 0.0
+    for c in range(n_cand):
+        g = cand[job, c, 2]
+        k = unit[job, c, 0] * ti.cos(g) ** 1.5 * ti.cos(g + tilt)
+        worst = ti.max(worst, ti.abs(g + tilt))
+        if not k > 0.0:
+            status = STEEP_NORMAL
+        if top + cand[job, c, 1] == 0.0:
+            deepest = ti.max(deepest, k)
+    u = 0.0
+    if status == OK:
+        u = (target / deepest) ** (2.0 / 3.0)
+        converged = False
+        for _it in range(60):
+            force, slope = 0.0, 0.0
+            for c in range(n_cand):
+                d = u - (top + cand[job, c, 1])
+                if d > 0.0:
+                    g = cand[job, c, 2]
+                    k = unit[job, c, 0] * ti.cos(g) ** 1.5 * ti.cos(g + tilt)
+                    root = ti.sqrt(d)
+                    force += k * d * root
+                    slope += 1.5 * k * root
+            step = (force - target) / slope
+            u -= step
+            if ti.abs(step) <= 1e-15 + 1e-13 * u:
+                converged = True
+                break
+        if not converged:
+            status = NOT_CONVERGED_VERTICAL
+        elif u > MAX_DEPTH:
+            status, detail = TOO_DEEP, u
+    else:
+        detail = worst
+    return status, detail, top - u
+
+
+@ti.func
+def _patch_forces(patches: ti.template(), unit: ti.template(), forces: ti.template(),
+                  work: ti.template(), settings: ti.template(), job: int, m: int,
+                  load: float, tangential: float, tilt: float, slopes: bool):
+    """Normal forces, Hertz ellipses and FASTSIM of wheel ``job``'s m patches (steps 3–4 of
+    the module docstring); returns (status, detail)."""
+    status, detail = OK, 0.0
+    for i in range(m):
+        if status == OK:
+            c = ti.cast(patches[job, i, _CAND], ti.i32)
+            if patches[job, i, _OK] == 0.0:
+                status, detail = NO_LOCUS, ti.cast(i, ti.f64)
+            elif unit[job, c, 7] == 0.0:
+                status, detail = NOT_HERTZIAN, ti.cast(i, ti.f64)
+    if status == OK:
+        carried = 0.0
+        for i in range(m):
+            c = ti.cast(patches[job, i, _CAND], ti.i32)
+            g = patches[job, i, _ANGLE]
+            depth = patches[job, i, _PEN] * ti.cos(g)
+            N = 0.0
+            if load > 0.0:
+                N = unit[job, c, 0] * depth ** 1.5
+                carried += N * ti.cos(g + tilt)
+            else:
+                N = (depth / unit[job, c, 3]) ** 1.5
+            forces[job, i, 0] = N
+        d = settings[1]
+        for i in range(m):
+            if load > 0.0:
+                forces[job, i, 0] *= (load - tangential) / carried
+            N = forces[job, i, 0]
+            c = ti.cast(patches[job, i, _CAND], ti.i32)
+            scale = N ** (1.0 / 3.0)
+            a, b = unit[job, c, 1] * scale, unit[job, c, 2] * scale
+            nx = ti.min(ti.max(ti.ceil(2.0 * a / d), 8.0), 400.0)
+            ny = ti.min(ti.max(ti.ceil(2.0 * b / d), 8.0), 400.0)
+            for s in ti.static(range(2)):
+                if s == 0 or slopes:
+                    f = 1.0 + s * settings[4]
+                    grow = f ** (1.0 / 3.0)
+                    row = (job * MAX_FOUND + i) * 2 + s
+                    work[row, 0], work[row, 1], work[row, 2] = a * grow, b * grow, N * f
+                    for k in ti.static(range(3)):   # ξ, η, φ
+                        work[row, 3 + k] = patches[job, i, _XI + k]
+                    work[row, 6] = settings[0]
+                    for k in ti.static(range(3)):
+                        work[row, 7 + k] = unit[job, c, 4 + k] * scale * grow
+                    work[row, 10] = patches[job, i, _SPEED]
+                    work[row, 11], work[row, 12], work[row, 13] = 1.0, 1.0, 0.0
+                    work[row, C_NX], work[row, C_NY] = nx, ny
+                    _fastsim_row(row, work, False, work)
+            row = (job * MAX_FOUND + i) * 2
+            cell = (2.0 * a / nx) * (2.0 * b / ny) / (d * d)
+            forces[job, i, 1], forces[job, i, 2] = a, b
+            forces[job, i, 3] = 3.0 * N / (2.0 * ti.math.pi * a * b)
+            for k in ti.static(range(3)):
+                forces[job, i, 4 + k] = work[row, C_TOTALS + k]
+            forces[job, i, 7] = work[row, C_TOTALS + 4] * cell
+            forces[job, i, 8] = work[row, C_TOTALS + 5] * cell
+            forces[job, i, 9] = ti.math.nan
+            if slopes:
+                forces[job, i, 9] = (work[row + 1, C_TOTALS + 1] - work[row, C_TOTALS + 1]) \
+                    / (settings[4] * N)
+    return status, detail
+
+
+@ti.func
+def _sums(patches: ti.template(), forces: ti.template(), job: int, m: int, tilt: float):
+    """(Σ N cos(γ+φ), Σ F_s sin(γ+φ)) [N] of wheel ``job``'s patches."""
+    normal_part, tangential_part = 0.0, 0.0
+    for i in range(m):
+        g = patches[job, i, _ANGLE] + tilt
+        normal_part += forces[job, i, 0] * ti.cos(g)
+        tangential_part += forces[job, i, 5] * ti.sin(g)
+    return normal_part, tangential_part
+
+
+@ti.func
+def _newton_share(patches: ti.template(), forces: ti.template(), job: int, m: int, tilt: float,
+                  t_in: float, t_out: float) -> float:
+    """T after a Newton step on T' − T with FASTSIM's slopes dF_s/dN (wheelset_forces.
+    _next_tangential_share): dN_i/dT = w_i du/dT, w_i = 3N_i/(2δ_i), du/dT = −1/Σ w cos(γ+φ)."""
+    lever = 0.0
+    for i in range(m):
+        w = 1.5 * forces[job, i, 0] / patches[job, i, _PEN]
+        lever += w * ti.cos(patches[job, i, _ANGLE] + tilt)
+    du = -1.0 / lever
+    d_out = 0.0
+    for i in range(m):
+        w = 1.5 * forces[job, i, 0] / patches[job, i, _PEN]
+        d_out += forces[job, i, 9] * w * du * ti.sin(patches[job, i, _ANGLE] + tilt)
+    return t_in - (t_out - t_in) / (d_out - 1.0)
+
+
+@ti.kernel
+def _solve(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           wheel: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           rail: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           y_w: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           theta: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           out: ti.types.ndarray(dtype=ti.f64, ndim=3),
+           cand: ti.types.ndarray(dtype=ti.f64, ndim=3),
+           unit: ti.types.ndarray(dtype=ti.f64, ndim=3),
+           state: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           settings: ti.types.ndarray(dtype=ti.f64, ndim=1),
+           patches: ti.types.ndarray(dtype=ti.f64, ndim=3),
+           forces: ti.types.ndarray(dtype=ti.f64, ndim=3),
+           result: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           work: ti.types.ndarray(dtype=ti.f64, ndim=2)):
+    ti.loop_config(serialize=True)
+    for job in range(params.shape[0]):
+        vertical, load, tilt = state[job, 0], state[job, 1], state[job, 2]
+        n_cand = ti.cast(state[job, 3], ti.i32)
+        velocity = ti.Vector([state[job, 4], state[job, 5], state[job, 6]], dt=ti.f64)
+        omega = ti.Vector([state[job, 7], state[job, 8], state[job, 9]], dt=ti.f64)
+        solves = 1
+        if load > 0.0:
+            solves = ti.cast(settings[2], ti.i32)
+        status, detail, residual = OK, 0.0, 0.0
+        tangential = 0.0             # T [N]
+        t0, r0, t1, r1 = 0.0, 0.0, 0.0, 0.0   # the last two (T, T' − T) of the secant steps
+        history, m, done = 0, 0, 0
+        slopes = False
+        normal_part, t_out = 0.0, 0.0
+        for it in range(solves):
+            if status == OK and done == 0:
+                if load > 0.0:
+                    if not load - tangential > 0.0:
+                        status, detail = NO_NORMAL_LOAD, tangential
+                    else:
+                        status, detail, vertical = _vertical(cand, unit, job, n_cand,
+                                                             load - tangential, tilt)
+                if status == OK:
+                    m = _wheel_patches(params, wheel, rail, y_w, theta, out, cand, job,
+                                       vertical, 0.0, n_cand, velocity, omega, patches)
+                    slopes = it == 0 and load > 0.0
+                    status, detail = _patch_forces(patches, unit, forces, work, settings, job,
+                                                   m, load, tangential, tilt, slopes)
+                    result[job, 4] = it + 1
+                if status == OK and load > 0.0:
+                    normal_part, t_out = _sums(patches, forces, job, m, tilt)
+                    residual = normal_part + t_out - load
+                    t_in = tangential
+                    t0, r0, t1, r1 = t1, r1, t_in, t_out - t_in
+                    history += 1
+                    if history >= 2 and r1 != r0:
+                        tangential = t1 - r1 * (t1 - t0) / (r1 - r0)
+                    elif slopes and load > t_in:
+                        tangential = _newton_share(patches, forces, job, m, tilt, t_in, t_out)
+                    elif normal_part > 0.0:
+                        rho = t_out / normal_part
+                        tangential = load * rho / (1.0 + rho)
+                    if ti.abs(residual) <= settings[3] * load:
+                        done = 1
+                if load <= 0.0:
+                    done = 1
+        if status == OK and done == 0:
+            status, detail = NOT_CONVERGED_LOAD, residual
+        result[job, 0], result[job, 1] = vertical, m
+        result[job, 2], result[job, 3], result[job, 5] = status, detail, residual
+
+
+_LAUNCH = Relaunch(_solve)
+_WORK: dict[int, np.ndarray] = {}
+
+
+def solve(params: np.ndarray, wheel: np.ndarray, rail: np.ndarray, y_w: np.ndarray,
+          theta: np.ndarray, out: np.ndarray, cand: np.ndarray, unit: np.ndarray,
+          state: np.ndarray, settings: np.ndarray):
+    """The load iteration of every wheel in one launch (module docstring): the search arrays
+    of :func:`railti.kernels.contact_search.locus` and ``cand``, ``unit`` (J, MAX_FOUND,
+    len(UNIT)), ``state`` (J, len(STATE)), ``settings`` (len(SETTINGS),). Returns (patches
+    (J, MAX_FOUND, len(PATCH)), forces (J, MAX_FOUND, len(FORCES)), result (J, len(RESULT)))."""
+    J = params.shape[0]
+    patches = np.zeros((J, MAX_FOUND, len(PATCH)))
+    forces = np.zeros((J, MAX_FOUND, len(FORCES)))
+    result = np.zeros((J, len(RESULT)))
+    work = _WORK.get(J)
+    if work is None:
+        work = _WORK[J] = np.zeros((J * 2 * MAX_FOUND, ROW))
+    _LAUNCH(params, wheel, rail, y_w, theta, out, cand, unit, state, settings, patches, forces,
+            result, work)
+    return patches, forces, result
