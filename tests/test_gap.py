@@ -260,8 +260,8 @@ def test_serial_and_parallel_kernels_agree(track):
                      kernel_row(track, pose, _rail_grid(p, 33))])
     outs = []
     for serial in (True, False):
-        (nx, ny, flat, flat_iters), views = kgap._outputs(rows)
-        kgap._gap(kgap._FROM_RAIL, serial, 0, 4, nx, ny, rows, *tables, flat, flat_iters)
+        args, views = kgap._outputs(rows)
+        kgap._gap(kgap._FROM_RAIL, serial, 0, 4, *args[:4], rows, *tables, *args[4:])
         outs.append(views)
     for a, b in zip(*outs):
         assert np.array_equal(a, b)
@@ -284,10 +284,11 @@ def test_relaunch_equals_the_plain_kernel_call(track):
         serial = kgap._serial(rows)  # the wrapper's choice (small grids: the serial kernel)
         fast = kgap.gap_from_rail(rows, tables)
         for t, exact in ((tasks, True), (other, False)):
-            (nx, ny, flat, flat_iters), plain = kgap._outputs(rows)
+            args, plain = kgap._outputs(rows)
+            flat, flat_iters = args[4:]
             flat.fill(-7.0)
             flat_iters.fill(-7)
-            kgap._gap(kgap._FROM_RAIL, serial, 0, t, nx, ny, rows, *tables, flat, flat_iters)
+            kgap._gap(kgap._FROM_RAIL, serial, 0, t, *args[:4], rows, *tables, flat, flat_iters)
             if exact:
                 for a, b in zip(fast, plain):
                     assert a.shape == b.shape and np.array_equal(a, b)
@@ -310,3 +311,42 @@ def test_relaunch_equals_the_plain_kernel_call(track):
         tables[0][..., 0] -= 1e-6
     np.testing.assert_allclose(changed, first - 1e-6, rtol=0, atol=1e-8)
     assert kgap._LAUNCH[kgap._FROM_RAIL, serial].bound  # the captured path ran (Taichi 1.7.4 internals)
+
+
+def test_packed_outputs_equal_the_padded_ones(track, monkeypatch):
+    # gap_patches writes the same points as gap_from_rail, patch after patch without padding
+    # (every column's neighbours, the starts of its first rows, are the same): bit for bit
+    # equal, each array C-contiguous; patches of unequal grids, a rough rail included.
+    from railti.model.patch_gaps import gap_grids
+
+    pose, (p,) = _loaded(track, -0.005, -0.012)
+    for tables in (_tables(track), _tables(track, irregular=True)):
+        rows = np.stack([kernel_row(track, pose, _rail_grid(p, 24)),
+                         kernel_row(track, pose, (p.point[0] - 1e-3, 2e-4, p.y_rail - 2e-3,
+                                                  1.9e-4, 9, 31)),
+                         kernel_row(track, pose, _rail_grid(p, 13))])
+        padded = kgap.gap_from_rail(rows, tables)
+        packed = kgap.gap_patches(rows, tables)
+        assert len(packed) == 3
+        for k, arrays in enumerate(packed):
+            nx, ny = int(rows[k, 18]), int(rows[k, 19])
+            for a, full in zip(arrays, padded):
+                assert a.flags.c_contiguous
+                assert np.array_equal(a, full[k, :nx, :ny])
+    # gap_grids takes the packed outputs; through a replaced gap_from_rail (a benchmark's
+    # NumPy baseline, a call counter) it takes that one's padded outputs: the same grids
+    pose2, patches = _loaded(track, -0.009, -0.0216)
+    jobs = [(pose, p)] + [(pose2, q) for q in patches]
+    direct = gap_grids(track, jobs, 2e-4)
+    calls = []
+
+    def counted(params, tables):
+        calls.append(len(params))
+        return kgap.KERNEL_GAP_FROM_RAIL(params, tables)
+
+    monkeypatch.setattr(kgap, "gap_from_rail", counted)
+    through = gap_grids(track, jobs, 2e-4)
+    assert calls == [len(jobs)]
+    for (g, h, n), (g2, h2, n2) in zip(direct, through):
+        assert g == g2 and np.array_equal(h, h2) and np.array_equal(n, n2)
+        assert h.flags.c_contiguous and n.flags.c_contiguous

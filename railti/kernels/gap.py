@@ -24,7 +24,8 @@ Per patch p a row of ``params`` (P, 27): C_WR row-major (0–8), x_wcg (9–11),
 grid corner x0, dx, y0, dy (14–17, points at x0 + (i + ½) dx, y0 + (j + ½) dy; for h_w: α0,
 dα, y_w0, dy), nx, ny (18–19), wheel table, rail table (20–21), Newton tolerance [m] (22),
 iteration limit (23), spare (24–26).
-Outputs (P, nx_max, ny_max[, k]): h [m], the unit normal (rail normal for h_r, wheel normal
+Outputs (P, nx_max, ny_max[, k]), zeros beyond each patch's grid, or per patch (nx, ny[, k])
+without padding (:func:`gap_patches`): h [m], the unit normal (rail normal for h_r, wheel normal
 for h_w, rail coordinates), the partner point (α, y_w) for h_r or (x_r, y_r) for h_w, and the
 Newton iteration count k (about k + 1 evaluations of the residual, one more after a warm start
 that missed; negative when not converged, e.g. h_r columns beyond the rail profile). For h_w a
@@ -45,11 +46,13 @@ table of the column is read once, and cos/sin α follow by rotations instead of 
 calls. For h_r such a warm point costs one evaluation of the residual at its start and a
 chord step with the inverse Jacobian of a point at most four rows back (refreshed every fourth
 row, every row on grids coarser than 0.8e-3 r0); the wheel profile's table interval is kept as
-a cubic in y_d. The first rows of an h_r
-column, and points after a failure, start from the solutions of the previous columns at the
-same row (cubic across the columns) where the task solved them, else cold (the wheel point in
-the direction of the rail point from the axle). A point that misses the tolerance at its start
-takes the damped Newton iteration with the exact Jacobian.
+a cubic in y_d. The first rows of an h_r column, and points after a failure, start from the
+solutions of the previous columns at the same row (cubic across the columns) where the task
+solved them, plus that start's error at the row before where the row before had one (it varies
+slowly along the column: on the wheelset benchmark's patches the first rows' points taking a
+second evaluation fell from 433 to 228 of 452), else cold (the wheel point in the direction of
+the rail point from the axle). A point that misses the tolerance at its start takes the damped
+Newton iteration with the exact Jacobian.
 """
 
 import numpy as np
@@ -280,7 +283,7 @@ def _from_columns(out: ti.template(), m: int, k: int, b: float, across: int):
 
 @ti.kernel
 def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, tasks: ti.i32,
-         nx_max: ti.i32, ny_max: ti.i32,
+         nx_max: ti.i32, ny_max: ti.i32, packed: ti.i32, m: ti.i32,
          params: ti.types.ndarray(dtype=ti.f64, ndim=2),
          wheel_tab: ti.types.ndarray(dtype=ti.f64, ndim=3),
          wheel_meta: ti.types.ndarray(dtype=ti.f64, ndim=2),
@@ -292,14 +295,14 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
          out: ti.types.ndarray(dtype=ti.f64, ndim=1),
          iters: ti.types.ndarray(dtype=ti.i32, ndim=1)):
     """h_r (mode _FROM_RAIL) or h_w (_FROM_WHEEL) into the flat outputs ``out`` (6 m) and
-    ``iters`` (m), m = P·nx_max·ny_max points (see :func:`_store`). ``serial`` (template):
+    ``iters`` (m): m = P·nx_max·ny_max points, padded, or (``packed`` ≠ 0) m = Σ nx·ny, patch
+    after patch without padding (see :func:`_store`, :func:`_outputs`). ``serial`` (template):
     one thread, no thread pool; ``tasks`` blocks of consecutive grid columns (patch p, column
     j: fixed y or y_w), each column serial along x or α: there the surfaces are nearly
     cylindrical, so the solutions of the previous points, extrapolated, start the next one
     within the tolerance or one Newton step of it, and the profile tables are read once per
     column."""
     P = params.shape[0]
-    m = P * nx_max * ny_max  # grid points of the outputs, padding included
     stride = tasks * _TASK_ITERATIONS
     ti.loop_config(serialize=serial)
     block = (P * ny_max + tasks - 1) // tasks
@@ -316,6 +319,14 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
             p = column // ny_max
             j = column % ny_max
             nx = ti.cast(params[p, 18], ti.i32)
+            # output point (i, j) of patch p at k = off + i·row_stride + j (see _outputs)
+            off = p * nx_max * ny_max
+            row_stride = ny_max
+            if packed != 0:
+                off = 0
+                for q in range(p):
+                    off += ti.cast(params[q, 18], ti.i32) * ti.cast(params[q, 19], ti.i32)
+                row_stride = ti.cast(params[p, 19], ti.i32)
             if j >= ti.cast(params[p, 19], ti.i32):
                 nx = 0  # a column beyond this patch's grid: padding only
             else:
@@ -358,21 +369,25 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                     # cheaper small rotation; else one good to 4e-3 rad (beyond: the iteration)
                     fine = ti.abs(du) < 0.8e-3 * r0
                     step_limit = 1.0e-3 if fine else 4.0e-3
-                    refresh = 4 if fine else 1  # rows between inverse Jacobians of the chord step
+                    refresh = 4 if fine else 1  # rows between inverse Jacobians of the chord step (2ⁿ)
                     misses = 0  # warm starts in a row that missed the tolerance (coarse grids)
+                    # (α, y_d, h) solution minus its start from the previous columns, at the row
+                    # before (the start's error, smooth along the column)
+                    corr = ti.Vector([0.0, 0.0, 0.0], dt=ti.f64)
+                    corr_row = -1  # its row (-1: none)
                     i = 0
                     if not on_rail:
                         # a column beyond the rail profile's table: no rail surface along it
                         # (its points would each iterate max_iter times towards the table's
                         # 1 km fill value: 17x the cost of a flange grid's other columns)
                         while i < nx:
-                            _store(out, iters, m, (p * nx_max + i) * ny_max + j, 0.0, n, 0.0,
+                            _store(out, iters, m, off + i * row_stride + j, 0.0, n, 0.0,
                                    0.0, -1)
                             i += 1
                     while i < nx:
                         # a point of the first rows, or one whose warm start missed the
                         # tolerance: a start, then the damped Newton iteration
-                        k_out = (p * nx_max + i) * ny_max + j
+                        k_out = off + i * row_stride + j
                         x = u0 + (i + 0.5) * du
                         xl, n, nl = _rail_point(rail_irr, rail_irr_meta, tr, rough, base, ex, ez,
                                                 Ct, dz, x, v, n, nl)
@@ -380,6 +395,8 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                         k0 = 0
                         # solutions at this row in the previous columns (the same patch)
                         across = 0
+                        start = ti.Vector([0.0, 0.0, 0.0], dt=ti.f64)  # a start from them
+                        from_across = False
                         if known < 4:
                             while across < back:
                                 if iters[k_out - across - 1] < 0:
@@ -389,6 +406,10 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                             # the first rows of a column: from the previous columns at this row
                             # rather than from fewer points along the column
                             e = _from_columns(out, m, k_out, b, across)
+                            start = e
+                            from_across = True
+                            if corr_row == i - 1:
+                                e += corr
                             alpha, yd, dist = e[0], e[1], e[2]
                             if i == 0:
                                 alpha_c, ca, sa = alpha0_c, ca0, sa0
@@ -440,6 +461,9 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                             q3, q2, q1 = q2, q1, q0
                             q0 = ti.Vector([alpha, yd, dist], dt=ti.f64)
                             known = ti.min(known + 1, 4)
+                            if from_across:
+                                corr = q0 - start
+                                corr_row = i
                             if i == 0:
                                 alpha0_c, ca0, sa0 = alpha_c, ca, sa
                         else:
@@ -483,7 +507,7 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                             d = M @ (-f)
                             alpha, yd, dist = e[0] + d[1], e[1] + d[2], e[2] + d[0]
                             alpha_c, ca, sa = e[0], ca_e, sa_e
-                            if i % refresh == 0:
+                            if (i & (refresh - 1)) == 0:
                                 # the inverse Jacobian for the next chord steps, at this point
                                 Ry = c1 + tau * (2.0 * c2 + 3.0 * tau * c3)
                                 t_alpha = ti.Vector([Ra * ca - R * sa, 0.0, Ra * sa + R * ca], dt=ti.f64)
@@ -491,7 +515,7 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                                 M = _inverse3(nl, -t_alpha, -t_y)
                             q3, q2, q1 = q2, q1, q0
                             q0 = ti.Vector([alpha, yd, dist], dt=ti.f64)
-                            _store(out, iters, m, (p * nx_max + i) * ny_max + j, dist, n, alpha,
+                            _store(out, iters, m, off + i * row_stride + j, dist, n, alpha,
                                    yd - b, 0)
                             i += 1
                 else:
@@ -536,10 +560,10 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                             known = ti.min(known + 1, 4)
                         else:
                             known = 0  # no warm start from a failed point or one off the rail
-                        _store(out, iters, m, (p * nx_max + i) * ny_max + j, dist, n, xr, yr, it)
+                        _store(out, iters, m, off + i * row_stride + j, dist, n, xr, yr, it)
             # the outputs come uninitialised: zeros beyond the patch's grid
-            for i in range(nx, nx_max):
-                _store(out, iters, m, (p * nx_max + i) * ny_max + j, 0.0,
+            for i in range(nx, nx_max if packed == 0 else nx):
+                _store(out, iters, m, off + i * row_stride + j, 0.0,
                        ti.Vector([0.0, 0.0, 0.0], dt=ti.f64), 0.0, 0.0, 0)
             column += 1
 
@@ -549,17 +573,32 @@ def _irregular(tables) -> int:
     return int(tables[2].any())
 
 
-def _outputs(params: np.ndarray):
-    """The kernel's output arguments (nx_max, ny_max, flat float64 buffer, flat int32
-    iterations; uninitialised: the kernel writes every entry) and the views of them returned
-    to the caller: h (P, nx_max, ny_max), normal (…, 3), partner (…, 2), iterations."""
+def _outputs(params: np.ndarray, packed: bool = False):
+    """The kernel's output arguments (nx_max, ny_max, packed, m, flat float64 buffer, flat
+    int32 iterations; uninitialised: the kernel writes every entry) and the views of them
+    returned to the caller. Padded: h (P, nx_max, ny_max), normal (…, 3), partner (…, 2),
+    iterations, zeros beyond each patch's grid (m = P·nx_max·ny_max). Packed: per patch
+    (h (nx, ny), normal (nx, ny, 3), partner (nx, ny, 2), iterations (nx, ny)), each a
+    C-contiguous block of the buffers (m = Σ nx·ny, no padding)."""
     P = params.shape[0]
-    nx, ny = int(params[:, 18].max()), int(params[:, 19].max())
-    m = P * nx * ny
+    sizes = [(int(nx), int(ny)) for nx, ny in params[:, 18:20].tolist()]
+    nx_max, ny_max = max(nx for nx, _ in sizes), max(ny for _, ny in sizes)
+    m = sum(nx * ny for nx, ny in sizes) if packed else P * nx_max * ny_max
     flat, iters = np.empty(6 * m), np.empty(m, dtype=np.int32)
-    views = (flat[:m].reshape(P, nx, ny), flat[m:4 * m].reshape(P, nx, ny, 3),
-             flat[4 * m:].reshape(P, nx, ny, 2), iters.reshape(P, nx, ny))
-    return (nx, ny, flat, iters), views
+    args = (nx_max, ny_max, int(packed), m, flat, iters)
+    if not packed:
+        return args, (flat[:m].reshape(P, nx_max, ny_max),
+                      flat[m:4 * m].reshape(P, nx_max, ny_max, 3),
+                      flat[4 * m:].reshape(P, nx_max, ny_max, 2),
+                      iters.reshape(P, nx_max, ny_max))
+    views, o = [], 0
+    for nx, ny in sizes:
+        e = o + nx * ny
+        views.append((flat[o:e].reshape(nx, ny), flat[m + 3 * o:m + 3 * e].reshape(nx, ny, 3),
+                      flat[4 * m + 2 * o:4 * m + 2 * e].reshape(nx, ny, 2),
+                      iters[o:e].reshape(nx, ny)))
+        o = e
+    return args, views
 
 
 # (mode, serial): a serial kernel's launch skips the thread pool (~50 µs here, and the second
@@ -572,12 +611,15 @@ _LAUNCH = {(mode, serial): Relaunch(_gap, mode, serial)
            for mode in (_FROM_RAIL, _FROM_WHEEL) for serial in (False, True)}
 
 
-def _launch(mode: int, params, tables):
+def _launch(mode: int, params, tables, packed: bool = False, wheel_irregular=None):
     params = np.ascontiguousarray(params, dtype=np.float64)
     tables = tuple(np.ascontiguousarray(t, dtype=np.float64) for t in tables)
-    args, out = _outputs(params)
-    _LAUNCH[mode, _serial(params)](_irregular(tables), _TASKS_PER_THREAD * thread_count(),
-                                   *args[:2], params, *tables, *args[2:])
+    args, out = _outputs(params, packed)
+    threads = thread_count()
+    serial = threads == 1 or float(np.dot(params[:, 18], params[:, 19])) < _SERIAL_POINTS
+    irregular = _irregular(tables) if wheel_irregular is None else int(bool(wheel_irregular))
+    _LAUNCH[mode, serial](irregular, _TASKS_PER_THREAD * threads, *args[:4], params, *tables,
+                          *args[4:])
     return out
 
 
@@ -590,6 +632,21 @@ def gap_from_rail(params, tables):
     """h_r for all patches in one launch. ``tables`` = (wheel_tab, wheel_meta, wheel_irr,
     rail_tab, rail_meta, rail_irr, rail_irr_meta). Returns (h, normal, partner, iterations)."""
     return _launch(_FROM_RAIL, params, tables)
+
+
+# gap_from_rail as defined here: railti.model.patch_gaps.gap_grids takes gap_patches while the
+# module's gap_from_rail is this one, and goes through a replacement (a benchmark's NumPy
+# baseline, a call counter) otherwise
+KERNEL_GAP_FROM_RAIL = gap_from_rail
+
+
+def gap_patches(params, tables, wheel_irregular=None):
+    """h_r like :func:`gap_from_rail`, in one launch, returned per patch without padding: a
+    list of (h (nx, ny), normal (nx, ny, 3), partner (nx, ny, 2), iterations (nx, ny)), each
+    array a C-contiguous view of the launch's own buffers (new ones every call).
+    ``wheel_irregular``: whether the wheel tables have out-of-roundness, if the caller knows
+    (else read from ``tables``; a wrong False drops it, a wrong True costs time)."""
+    return _launch(_FROM_RAIL, params, tables, True, wheel_irregular)
 
 
 def gap_from_wheel(params, tables):

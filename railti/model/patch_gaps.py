@@ -37,29 +37,38 @@ def gap_grids(track: Track, jobs, element_size: float,
     """Undeformed distance h_r (nx, ny) and rail normals (nx, ny, 3) of every patch, in one
     kernel launch. ``jobs``: (left-type pose, patch) pairs, any number of wheels. The grid's
     tangent coordinate s maps to the rail profile as y_r = y_ref + s cosγ, its x to x_ref + x;
-    h is measured along the rail normal (Eq. 8)."""
-    from railti.kernels.gap import gap_from_rail
+    h is measured along the rail normal (Eq. 8). Returns per job (grid, h, normal); h and the
+    normals are C-contiguous views of this call's kernel outputs (not shared with any other
+    call), padded nowhere."""
+    from railti.kernels import gap as kgap
 
     grids = [patch_grid(track, pose, p, element_size) for pose, p in jobs]
-    rows = []
+    params = np.empty((len(jobs), kgap.N_PARAMS))
     box = [np.inf, -np.inf, np.inf, -np.inf]
-    for (pose, p), g in zip(jobs, grids):
+    for k, ((pose, p), g) in enumerate(zip(jobs, grids)):
         c = math.cos(p.contact_angle)
         x0 = p.point[0] + g.x0
         y0 = p.y_rail + g.y0 * c
-        rows.append(kernel_row(track, pose, (x0, g.dx, y0, g.dy * c, g.nx, g.ny)))
+        params[k] = kernel_row(track, pose, (x0, g.dx, y0, g.dy * c, g.nx, g.ny))
         box = [min(box[0], x0), max(box[1], x0 + g.nx * g.dx),
                min(box[2], y0), max(box[3], y0 + g.ny * g.dy * c)]
     if wheel_surface is None and rail_surface is None:
-        tables = _ideal_tables(track)
+        tables, irregular = _ideal_tables(track), False
     else:
         wheel = wheel_surface or WheelSurface(track.wheel, track.nominal_radius)
         rail = rail_surface or RailSurface(track.rail)
         tables = kernel_tables([wheel], [rail], [(box[0], box[1], box[2], box[3],
                                                   0.5 * element_size)])
-    h, normal, _partner, iters = gap_from_rail(np.stack(rows), tables)
-    return [(g, checked_gap(h[k], iters[k], g, f"gap kernel, patch {k}"), normal[k, :g.nx, :g.ny].copy())
-            for k, g in enumerate(grids)]
+        irregular = None  # read from the tables
+    if kgap.gap_from_rail is not kgap.KERNEL_GAP_FROM_RAIL:
+        # gap_from_rail replaced (a benchmark's NumPy baseline, a call counter): through it,
+        # on its padded outputs
+        h, normal, _partner, iters = kgap.gap_from_rail(params, tables)
+        return [(g, checked_gap(h[k], iters[k], g, f"gap kernel, patch {k}"),
+                 normal[k, :g.nx, :g.ny].copy()) for k, g in enumerate(grids)]
+    return [(g, _checked_in_place(h, iters, f"gap kernel, patch {k}"), normal)
+            for k, (g, (h, normal, _partner, iters))
+            in enumerate(zip(grids, kgap.gap_patches(params, tables, irregular)))]
 
 
 _IDEAL_TABLES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
@@ -82,13 +91,17 @@ def checked_gap(h: np.ndarray, iterations: np.ndarray, grid: Grid, where: str) -
     counts (negative: no wheel point found along the rail normal). Such points are "far apart"
     (gap 1 m) when no neighbour overlaps; next to the overlap they would silently drop contact,
     so there they raise a SolverError whose message starts with ``where``."""
-    hk = h[:grid.nx, :grid.ny].copy()
-    failed = iterations[:grid.nx, :grid.ny] < 0
+    return _checked_in_place(h[:grid.nx, :grid.ny].copy(), iterations[:grid.nx, :grid.ny], where)
+
+
+def _checked_in_place(h: np.ndarray, iterations: np.ndarray, where: str) -> np.ndarray:
+    """:func:`checked_gap` on a patch's own (nx, ny) gap ``h``, set in place and returned."""
+    failed = iterations < 0
     if failed.any():
-        overlap = np.pad(np.where(failed, 1.0, hk) < 0.0, 1)
+        overlap = np.pad(np.where(failed, 1.0, h) < 0.0, 1)
         near = overlap[:-2, 1:-1] | overlap[2:, 1:-1] | overlap[1:-1, :-2] | overlap[1:-1, 2:]
         if np.any(failed & near):
             raise SolverError(f"{where}: {int(np.sum(failed & near))} grid points next to the overlap "
                               "found no wheel point along the rail normal")
-        hk[failed] = 1.0
-    return hk
+        h[failed] = 1.0
+    return h
