@@ -281,3 +281,63 @@ def test_operators_are_cached_per_shape_not_position():
     small = halfspace(part.grid, STEEL)
     for c in part.kernels:
         np.testing.assert_array_equal(part.kernels[c], small.kernels[c])
+
+
+@pytest.mark.parametrize("pocketfft", [True, False])
+def test_block_operators_match_fft_convolution(pocketfft, monkeypatch):
+    # The Newton step's split-axis block convolution and periodic inverse against
+    # railti.kernels.convolution.FFTConvolution (apply_block / solve_block, themselves checked
+    # against the direct sum in test_halfspace), with and without SciPy's internal pocketfft
+    # binding; same transforms in another order: agreement to rounding (1e-12 of the largest).
+    from railti.kernels import tang as ktang
+    from railti.kernels.convolution import FFTConvolution
+    from railti.model.contact.halfspace import halfspace
+
+    if not pocketfft:
+        monkeypatch.setattr(ktang, "_pocketfft", None)
+    grid = Grid(0.0, 0.0, 2e-4, 1.5e-4, 13, 9)
+    space = halfspace(grid, STEEL, (1e-4, 0.0))
+    names = ("xx", "xy", "yy")
+    kernels = [space.kernels[c] for c in names]
+    ref = FFTConvolution(dict(zip(names, kernels)), grid.shape)
+    op = ktang.BlockToeplitz(*kernels, grid.shape)
+    p = np.random.default_rng(3).standard_normal((2,) + grid.shape)
+    u = ref.apply_block(names, p)
+    scale = np.abs(u).max()
+    np.testing.assert_allclose(op.apply(p), u, rtol=0, atol=1e-12 * scale)
+    cells = np.flatnonzero(np.random.default_rng(4).random(grid.shape) < 0.6)
+    index = op.index(cells)
+    masked = np.zeros_like(p)
+    masked.reshape(2, -1)[:, cells] = p.reshape(2, -1)[:, cells]
+    np.testing.assert_allclose(op.apply_at(p.reshape(2, -1)[:, cells], index),
+                               ref.apply_block(names, masked).reshape(2, -1)[:, cells],
+                               rtol=0, atol=1e-12 * scale)
+    assert op.centre == (kernels[0][12, 8], kernels[2][12, 8])
+    inv = ktang.PeriodicBlockInverse(*kernels, grid.shape)
+    z = ref.solve_block(names, u)
+    np.testing.assert_allclose(inv.solve(u), z, rtol=0, atol=1e-12 * np.abs(z).max())
+
+
+@pytest.mark.parametrize("transport", [False, True])
+def test_newton_preconditioner_kernel_matches_numpy(transport):
+    # Taichi kernel of the Newton step's strip preconditioner vs its Python oracle on a random
+    # partition (outside / adhesion / slip) of a 17 × 6 grid: same sums in the same order.
+    from railti.kernels.tang import newton_preconditioner, newton_preconditioner_numpy
+
+    rng = np.random.default_rng(5)
+    shape = (17, 6)
+    kind = rng.choice(np.array([0, 1, 2], dtype=np.int8), size=shape, p=[0.2, 0.5, 0.3])
+    pos = np.zeros(shape, dtype=np.int32)
+    na, ns = int((kind == 1).sum()), int((kind == 2).sum())
+    pos[kind == 1] = np.arange(na)
+    pos[kind == 2] = np.arange(ns)
+    z = rng.standard_normal((2,) + shape)
+    rs, d = rng.standard_normal(ns), 1.0 + rng.random(ns)
+    angle = rng.random(ns) * 2 * np.pi
+    t = np.ascontiguousarray(np.stack([-np.sin(angle), np.cos(angle)]))
+    coupling = (-0.9, -0.7)
+    got = newton_preconditioner(z, kind, pos, rs, d, t, np.empty(2 * na + ns), na, transport, coupling)
+    want = newton_preconditioner_numpy(z, kind, pos, rs, d, t, na, transport, coupling)
+    np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-14)
+    if not transport:  # without transport: z in adhesion, the diagonal in slip
+        np.testing.assert_array_equal(got[2 * na:], rs / d)

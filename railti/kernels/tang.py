@@ -75,3 +75,249 @@ def strip_sum_numpy(q: np.ndarray, mask: np.ndarray) -> np.ndarray:
         acc = np.where(mask[i], acc + q[i], 0.0)
         out[i] = acc
     return out
+
+
+# -- the Newton step's operators: block convolution, periodic inverse, preconditioner ---------
+
+try:
+    # SciPy's C++ transforms without scipy.fft's argument handling (as in
+    # railti.kernels.convolution); the public functions below are the fallback
+    from scipy.fft._pocketfft import pypocketfft as _pocketfft
+except ImportError:  # moved in another SciPy
+    _pocketfft = None
+
+
+class BlockToeplitz:
+    """u = K p for the 2 × 2 block K = [[K_xx, K_xy], [K_xy, K_yy]] of Toeplitz influence
+    kernels on an (nx, ny) grid: kernels (2nx−1, 2ny−1) [m/Pa] (offset di = i − k at index
+    nx−1+di, as :class:`railti.kernels.convolution.FFTConvolution`), tractions stacked
+    (2, nx, ny) [Pa], displacements (2, nx, ny) [m].
+
+    Zero-padded FFTs split by axis: the forward transform along y runs on the nx rows that
+    hold data only and the inverse along y on the nx rows that are kept (a quarter less work
+    than 2-D transforms of the padded grid), in buffers kept between calls (one caller at a
+    time, as all kernels). :meth:`apply_at` works on values at buffer positions from
+    :meth:`index` (the unknowns of a Newton step) without building fields.
+    """
+
+    def __init__(self, kxx: np.ndarray, kxy: np.ndarray, kyy: np.ndarray, shape: tuple[int, int]):
+        from scipy import fft as sfft
+
+        nx, ny = self.shape = (int(shape[0]), int(shape[1]))
+        mx, my = self.fshape = (sfft.next_fast_len(2 * nx - 1, real=True),
+                                sfft.next_fast_len(2 * ny - 1, real=True))
+        spectra = []
+        for k in (kxx, kxy, kyy):
+            if k.shape != (2 * nx - 1, 2 * ny - 1):
+                raise ValueError(f"kernel shape {k.shape} does not fit grid {self.shape}")
+            padded = np.zeros(self.fshape)
+            padded[:k.shape[0], :k.shape[1]] = k
+            # offset (di, dj) at index (di mod mx, dj mod my): circular = linear after padding
+            spectra.append(sfft.rfft2(np.roll(padded, (-(nx - 1), -(ny - 1)), axis=(0, 1))))
+        self._a, self._b, self._c = spectra
+        #: self-influence (K_xx, K_yy) of one element [m/Pa]
+        self.centre = (float(kxx[nx - 1, ny - 1]), float(kyy[nx - 1, ny - 1]))
+        self._rows = np.zeros((2, nx, my))   # input: data in [:, :, :ny], zero elsewhere
+        self._spec = np.empty((2, mx, my // 2 + 1), dtype=complex)
+        self._prod = np.empty_like(self._spec)
+        self._tmp = np.empty((mx, my // 2 + 1), dtype=complex)
+        self._out = np.empty((2, nx, my))
+
+    def index(self, cells: np.ndarray) -> np.ndarray:
+        """Buffer positions (2, m) of components x and y of the cells with flat indices
+        ``cells`` (i·ny + j) of the grid."""
+        nx, ny = self.shape
+        cells = np.asarray(cells, dtype=np.int64)
+        pos = (cells // ny) * self.fshape[1] + cells % ny
+        return np.stack([pos, pos + nx * self.fshape[1]])
+
+    def apply(self, p: np.ndarray) -> np.ndarray:
+        """u = K p on stacked fields (2, nx, ny); returns a new array."""
+        self._rows[:, :, :self.shape[1]] = p
+        self._transform()
+        return self._out[:, :, :self.shape[1]].copy()
+
+    def apply_at(self, values: np.ndarray, index: np.ndarray) -> np.ndarray:
+        """u at the buffer positions ``index`` (any shape, from :meth:`index`) for tractions
+        ``values`` at those positions (same shape) and zero elsewhere."""
+        rows = self._rows.reshape(-1)
+        rows[:] = 0.0
+        rows[index] = values
+        self._transform()
+        return self._out.reshape(-1)[index]
+
+    def _transform(self):
+        nx, ny = self.shape
+        mx, my = self.fshape
+        spec, prod, tmp = self._spec, self._prod, self._tmp
+        if _pocketfft is not None:
+            _pocketfft.r2c(self._rows, (2,), True, 0, spec[:, :nx], 1)
+            spec[:, nx:] = 0.0
+            _pocketfft.c2c(spec, (1,), True, 0, spec, 1)
+        else:
+            from scipy import fft as sfft
+            spec[:, :nx] = sfft.rfft(self._rows, axis=2)
+            spec[:, nx:] = 0.0
+            spec[:] = sfft.fft(spec, axis=1)
+        np.multiply(self._a, spec[0], out=prod[0])
+        np.multiply(self._b, spec[1], out=tmp)
+        prod[0] += tmp
+        np.multiply(self._b, spec[0], out=prod[1])
+        np.multiply(self._c, spec[1], out=tmp)
+        prod[1] += tmp
+        if _pocketfft is not None:
+            _pocketfft.c2c(prod, (1,), False, 2, prod, 1)
+            _pocketfft.c2r(prod[:, :nx], (2,), my, False, 2, self._out, 1)
+        else:
+            from scipy import fft as sfft
+            self._out[:] = sfft.irfft(sfft.ifft(prod, axis=1)[:, :nx], n=my, axis=2)
+
+
+class PeriodicBlockInverse:
+    """≈ K⁻¹ for the block K of :class:`BlockToeplitz`: the kernels folded onto the periodic
+    (nx, ny) grid, the 2 × 2 spectrum inverted per frequency with ``floor`` × its largest
+    diagonal entry added to the diagonal (symmetric positive definite; the inverse of
+    :meth:`FFTConvolution.solve_block`, floor 3e-3 as there). Buffers kept between calls."""
+
+    def __init__(self, kxx: np.ndarray, kxy: np.ndarray, kyy: np.ndarray, shape: tuple[int, int],
+                 floor: float = 3e-3):
+        from scipy import fft as sfft
+
+        nx, ny = self.shape = (int(shape[0]), int(shape[1]))
+        I = (np.arange(2 * nx - 1) - (nx - 1)) % nx
+        J = (np.arange(2 * ny - 1) - (ny - 1)) % ny
+
+        def folded_spectrum(k):
+            out = np.zeros(self.shape)
+            np.add.at(out, (I[:, None], J[None, :]), k)
+            return sfft.rfft2(out).real
+
+        a, b, c = (folded_spectrum(k) for k in (kxx, kxy, kyy))
+        a, c = np.abs(a), np.abs(c)
+        eps = floor * max(a.max(), c.max())
+        a, c = a + eps, c + eps
+        det = np.maximum(a * c - b * b, eps * eps)
+        self._ia, self._ib, self._ic = c / det, -b / det, a / det
+        self._spec = np.empty((2, nx, ny // 2 + 1), dtype=complex)
+        self._prod = np.empty_like(self._spec)
+        self._tmp = np.empty((nx, ny // 2 + 1), dtype=complex)
+        self._out = np.empty((2, nx, ny))
+
+    def solve(self, r: np.ndarray) -> np.ndarray:
+        """z ≈ K⁻¹ r on stacked fields (2, nx, ny) [m → Pa]; returns the kept output buffer
+        (valid until the next call)."""
+        r = np.ascontiguousarray(r, dtype=np.float64)
+        spec, prod, tmp = self._spec, self._prod, self._tmp
+        if _pocketfft is not None:
+            _pocketfft.r2c(r, (1, 2), True, 0, spec, 1)
+        else:
+            from scipy import fft as sfft
+            spec[:] = sfft.rfft2(r)
+        np.multiply(self._ia, spec[0], out=prod[0])
+        np.multiply(self._ib, spec[1], out=tmp)
+        prod[0] += tmp
+        np.multiply(self._ib, spec[0], out=prod[1])
+        np.multiply(self._ic, spec[1], out=tmp)
+        prod[1] += tmp
+        if _pocketfft is not None:
+            _pocketfft.c2r(prod, (1, 2), self.shape[1], False, 2, self._out, 1)
+        else:
+            from scipy import fft as sfft
+            self._out[:] = sfft.irfft2(prod, s=self.shape)
+        return self._out
+
+
+@ti.kernel
+def _newton_precond(z: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                    kind: ti.types.ndarray(dtype=ti.i8, ndim=2),
+                    pos: ti.types.ndarray(dtype=ti.i32, ndim=2),
+                    rs: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                    d: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                    t: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                    out: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                    na: ti.i32, transport: ti.i32, cxx: ti.f64, cyy: ti.f64):
+    nx = z.shape[1]
+    ti.loop_config(serialize=True)
+    for j in range(z.shape[2]):
+        ax, ay, zprev = 0.0, 0.0, 0.0
+        prev, sprev = 0, 0
+        for k in range(nx):
+            i = nx - 1 - k
+            kd = ti.cast(kind[i, j], ti.i32)
+            if kd == 1:
+                a = pos[i, j]
+                if transport != 0:
+                    ax += z[0, i, j]
+                    ay += z[1, i, j]
+                else:
+                    ax, ay = z[0, i, j], z[1, i, j]
+                out[a] = ax
+                out[na + a] = ay
+            elif kd == 2:
+                s = pos[i, j]
+                acc = rs[s]
+                if transport != 0:
+                    if prev == 1:
+                        acc -= t[0, s] * cxx * ax + t[1, s] * cyy * ay
+                    elif prev == 2:
+                        acc -= (t[0, s] * t[0, sprev] * cxx + t[1, s] * t[1, sprev] * cyy) * zprev
+                zprev = acc / d[s]
+                out[2 * na + s] = zprev
+                sprev = s
+                ax, ay = 0.0, 0.0
+            else:
+                ax, ay = 0.0, 0.0
+            prev = kd
+
+
+_PRECOND = Relaunch(_newton_precond)
+
+
+def newton_preconditioner(z, kind, pos, rs, d, t, out, na: int, transport: bool,
+                          coupling: tuple[float, float]) -> np.ndarray:
+    """The strip part of TANG's Newton-step preconditioner, from the leading edge (+x) of
+    each strip (x line) j; writes and returns ``out`` (2·na + ns,).
+
+    z (2, nx, ny): ≈ L⁻¹ of the adhesion residuals (periodic inverse); kind (nx, ny) int8:
+    0 outside the contact, 1 adhesion, 2 slip; pos (nx, ny) int32: the element's number
+    among the adhesion (a) or slip (s) elements; rs, d, t[0], t[1] (ns,): slip residuals,
+    slip diagonals (t·L t + κ) and slip directions. Adhesion unknowns (a, na + a): z, or with
+    ``transport`` (steady rolling, L ≈ A·D) its sum along x inside each adhesion run (the
+    inverse of the backward difference D). Slip unknowns 2·na + s: rs/d, or with
+    ``transport`` the bidiagonal solve along the strip: the leading neighbour's coupling
+    coupling = (L_xx, L_yy) at offset −dx, projected on t, is taken off first (forward
+    substitution, block lower triangular along the rolling direction)."""
+    _PRECOND(z, kind, pos, rs, d, t, out, int(na), int(bool(transport)),
+             float(coupling[0]), float(coupling[1]))
+    return out
+
+
+def newton_preconditioner_numpy(z, kind, pos, rs, d, t, na: int, transport: bool,
+                                coupling: tuple[float, float]) -> np.ndarray:
+    """Python reference of :func:`newton_preconditioner` (test oracle)."""
+    nx, ny = kind.shape
+    out = np.zeros(2 * na + rs.size)
+    cxx, cyy = coupling
+    for j in range(ny):
+        acc_a = np.zeros(2)
+        prev, zprev, sprev = 0, 0.0, 0
+        for i in range(nx - 1, -1, -1):
+            kd = int(kind[i, j])
+            if kd == 1:
+                acc_a = acc_a + z[:, i, j] if transport else z[:, i, j].copy()
+                out[pos[i, j]], out[na + pos[i, j]] = acc_a
+            elif kd == 2:
+                s = pos[i, j]
+                acc = rs[s]
+                if transport and prev == 1:
+                    acc -= t[0, s] * cxx * acc_a[0] + t[1, s] * cyy * acc_a[1]
+                elif transport and prev == 2:
+                    acc -= (t[0, s] * t[0, sprev] * cxx + t[1, s] * t[1, sprev] * cyy) * zprev
+                zprev = acc / d[s]
+                out[2 * na + s] = zprev
+                sprev = s
+                acc_a = np.zeros(2)
+            else:
+                acc_a = np.zeros(2)
+            prev = kd
+    return out

@@ -2,10 +2,16 @@
 
 A lean replacement of :func:`scipy.sparse.linalg.gmres` for long vectors and few iterations:
 the Arnoldi basis is a (restart+1) × n array, orthogonalised by classical Gram–Schmidt, once
-more where the norm drops by cancellation (Kahan's "twice is enough"; BLAS matrix–vector
-products instead of a Python loop over the basis); the Hessenberg matrix is reduced by Givens
-rotations as it grows, so the residual norm of each iterate is known without a least-squares
-solve, and the small triangular system is solved once per cycle.
+more where the norm drops by cancellation (Kahan's "twice is enough"); the Hessenberg matrix
+is reduced by Givens rotations as it grows, so the residual norm of each iterate is known
+without a least-squares solve, and the small triangular system is solved once per cycle. The
+residual vector of a restart comes from the Arnoldi relation J Z y = V H y (no mat-vec).
+
+The inner products and basis updates use ``numpy.einsum``, not BLAS: OpenBLAS splits dot
+products from 10 000 entries and matrix–vector products from ~9 000 over its threads, and
+on this shared 2-core machine a busy second core made each such call wait ~8 ms (a 128²
+TANG solve took 3 s instead of 0.5 s); einsum's single-threaded loops cost ~1 µs per 5 000
+entries.
 """
 
 from __future__ import annotations
@@ -16,18 +22,23 @@ import numpy as np
 from scipy.linalg import solve_triangular
 
 
+def _norm(w: np.ndarray) -> float:
+    return math.sqrt(float(np.einsum("i,i->", w, w)))
+
+
 def gmres(matvec, b: np.ndarray, precond=None, *, rtol: float = 1e-8, restart: int = 40,
           max_restarts: int = 20, x0: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """Solve J x = b with J given by ``matvec``; M ≈ J⁻¹ by ``precond`` (right preconditioning).
 
-    Stops when |b − J x| ≤ rtol |b| (true residual, checked at every restart) or after
-    max_restarts cycles. Returns (x, number of mat-vecs); the caller checks the outcome on the
-    nonlinear residual, so a cycle that stalls is not an error here.
+    Stops when |b − J x| ≤ rtol |b| (the residual of the Arnoldi relation, equal to the true
+    one up to rounding) or after max_restarts cycles. Returns (x, number of mat-vecs); the
+    caller checks the outcome on the nonlinear residual, so a cycle that stalls is not an
+    error here.
     """
     precond = precond or (lambda v: v)
     n = b.size
     x = np.zeros(n) if x0 is None else x0.astype(np.float64, copy=True)
-    bnorm = float(np.linalg.norm(b))
+    bnorm = _norm(b)
     if bnorm == 0.0:
         return np.zeros(n), 0
     count = 0
@@ -36,28 +47,32 @@ def gmres(matvec, b: np.ndarray, precond=None, *, rtol: float = 1e-8, restart: i
     m = min(restart, n)
     V = np.empty((m + 1, n))
     Z = np.empty((m, n))
+    H = np.zeros((m + 1, m))  # the Hessenberg matrix before rotation (for the restart residual)
     for _ in range(max_restarts):
-        beta = float(np.linalg.norm(r))
+        beta = _norm(r)
         if beta <= rtol * bnorm:
             break
         R = np.zeros((m, m))  # the rotated (upper triangular) Hessenberg matrix
         cs, sn = [0.0] * m, [0.0] * m
         rhs = [beta] + [0.0] * m  # Qᵀ β e1
-        V[0] = r / beta
-        k_done = 0
+        np.multiply(r, 1.0 / beta, out=V[0])
+        k_done, converged = 0, False
         for k in range(m):
             Z[k] = precond(V[k])
             w = matvec(Z[k])
             count += 1
-            before = float(np.linalg.norm(w))
-            h = V[:k + 1] @ w
-            w -= h @ V[:k + 1]
-            after = float(np.linalg.norm(w))
+            basis = V[:k + 1]
+            before = _norm(w)
+            h = np.einsum("ij,j->i", basis, w)
+            w -= np.einsum("i,ij->j", h, basis)
+            after = _norm(w)
             if after < 0.7 * before:  # cancellation: orthogonalise once more ("twice is enough")
-                h2 = V[:k + 1] @ w
-                w -= h2 @ V[:k + 1]
+                h2 = np.einsum("ij,j->i", basis, w)
+                w -= np.einsum("i,ij->j", h2, basis)
                 h += h2
-                after = float(np.linalg.norm(w))
+                after = _norm(w)
+            H[:k + 1, k] = h
+            H[k + 1, k] = after
             col = h.tolist() + [after]
             for i in range(k):
                 col[i], col[i + 1] = cs[i] * col[i] + sn[i] * col[i + 1], \
@@ -72,10 +87,17 @@ def gmres(matvec, b: np.ndarray, precond=None, *, rtol: float = 1e-8, restart: i
             R[:k + 1, k] = col[:k + 1]
             k_done = k + 1
             if after <= 1e-300 or abs(rhs[k + 1]) <= rtol * bnorm:
+                converged = True
                 break
-            V[k + 1] = w / after
+            np.multiply(w, 1.0 / after, out=V[k + 1])
+        if k_done == 0:
+            break
         y = solve_triangular(R[:k_done, :k_done], np.asarray(rhs[:k_done]), check_finite=False)
-        x += y @ Z[:k_done]
-        r = b - matvec(x)
-        count += 1
+        x += np.einsum("i,ij->j", y, Z[:k_done])
+        if converged:
+            break
+        # r − J Z y = V (β e1 − H y): the new residual from the basis, no mat-vec
+        c = -(H[:k_done + 1, :k_done] @ y)
+        c[0] += beta
+        r = np.einsum("i,ij->j", c, V[:k_done + 1])
     return x, count

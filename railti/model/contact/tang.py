@@ -40,7 +40,7 @@ import numpy as np
 from scipy import optimize
 
 from railti.errors import InputError, SolverError
-from railti.kernels.tang import strip_sum_from_leading_edge
+from railti.kernels.tang import BlockToeplitz, PeriodicBlockInverse
 from railti.model.contact.grid import Grid
 from railti.model.contact.halfspace import halfspace
 from railti.model.contact.norm import NormalSolution
@@ -184,56 +184,56 @@ class _Window:
         return self.cut(np.stack([previous.px, previous.py])), self.cut(previous.slip)
 
 
-def _solve(normal: NormalSolution, window: _Window, friction, apply, W, diag, precond, initial, tol):
-    """The active-set solve on the window; returns (px, py, Sx, Sy, adhesion, outer, inner,
-    residual) on the full grid."""
-    prob = Problem(window.cut(normal.contact), window.cut(normal.pressure), friction, apply,
-                   W, diag, precond)
+def _solve(normal: NormalSolution, window: _Window, friction, operators, W, initial, tol):
+    """The active-set solve on the window; operators = (L, inverse, transport, coupling) of
+    :class:`Problem`. Returns (px, py, Sx, Sy, adhesion, outer, inner, residual) on the full
+    grid."""
+    prob = Problem(window.cut(normal.contact), window.cut(normal.pressure), friction,
+                   operators[0], W, *operators[1:])
     shape = normal.grid.shape
     p, S, adh, outer, inner, res = solve_active_set(prob, window.state(initial, shape), tol)
     p, S = window.embed(p, shape), window.embed(S, shape)
     return p[0], p[1], S[0], S[1], window.embed(adh, shape), outer, inner, res
 
 
+_TT = ("xx", "xy", "yy")
+
+
 @lru_cache(maxsize=32)
 def _steady_operator(grid: Grid, material: ContactMaterial, dq: float):
-    """L = A − B(dq) as an FFT convolution with the difference kernels, on stacked arrays
-    (grids of one shape share one entry: pass it with its corner at the origin)."""
+    """(operators of :class:`Problem`, from_normal) of steady rolling: L = A − B(dq) with the
+    difference kernels, the periodic inverse of A and the strip sums (L ≈ A D with D the
+    backward difference along x: L⁻¹ ≈ D⁻¹ A⁻¹); from_normal(p_n) = (A − B)_tn p_n stacked
+    (2, nx, ny). Grids of one shape share one entry: pass it with its corner at the origin."""
     from railti.kernels.convolution import FFTConvolution
 
     A = halfspace(grid, material)
     B = halfspace(grid, material, (dq, 0.0))
-    conv = FFTConvolution({c: A.kernels[c] - B.kernels[c] for c in ("xx", "xy", "yy")}, grid.shape)
-    diff = {c: A.kernels[c] - B.kernels[c] for c in A.kernels if c in ("xn", "yn")}
-    coupling = FFTConvolution(diff, grid.shape) if diff else None
-
-    def apply(p):
-        return conv.apply_block(("xx", "xy", "yy"), p)
+    diff = {c: A.kernels[c] - B.kernels[c] for c in _TT}
+    L = BlockToeplitz(*(diff[c] for c in _TT), grid.shape)
+    inverse = PeriodicBlockInverse(*(A.kernels[c] for c in _TT), grid.shape)
+    # the leading neighbour's influence (offset −dx along x)
+    coupling = tuple(float(diff[c][grid.nx - 2, grid.ny - 1]) if grid.nx > 1 else 0.0
+                     for c in ("xx", "yy"))
+    tn = {c: A.kernels[c] - B.kernels[c] for c in A.kernels if c in ("xn", "yn")}
+    tn_conv = FFTConvolution(tn, grid.shape) if tn else None
 
     def from_normal(pn):
-        if coupling is None:
+        if tn_conv is None:
             return np.zeros((2,) + grid.shape)
-        P = coupling.spectrum(pn)
-        return np.stack([coupling.apply_spectrum("xn", P), coupling.apply_spectrum("yn", P)])
+        P = tn_conv.spectrum(pn)
+        return np.stack([tn_conv.apply_spectrum("xn", P), tn_conv.apply_spectrum("yn", P)])
 
-    def precond(r, adh):
-        # L = A − B ≈ A D with D the backward difference along x: L⁻¹ ≈ D⁻¹ A⁻¹
-        return strip_sum_from_leading_edge(A.tangential_preconditioner_stacked(r), adh)
-
-    diff_xx, diff_yy = (A.kernels[c] - B.kernels[c] for c in ("xx", "yy"))
-    return apply, from_normal, _centre(diff_xx, diff_yy, grid), precond
+    return (L, inverse, True, coupling), from_normal
 
 
-def _masked_preconditioner(space):
-    """≈ A_tt⁻¹ on the adhesion area (the operator of shift and transient problems is A)."""
-    def precond(r, adh):
-        return space.tangential_preconditioner_stacked(r)
-    return precond
-
-
-def _centre(kxx, kyy, grid: Grid) -> tuple[float, float]:
-    """Self-influence (xx, yy) of one element from (2nx−1, 2ny−1) kernels."""
-    return float(kxx[grid.nx - 1, grid.ny - 1]), float(kyy[grid.nx - 1, grid.ny - 1])
+@lru_cache(maxsize=32)
+def _tangential_operator(grid: Grid, material: ContactMaterial):
+    """Operators of :class:`Problem` for shift and transient problems (L = A_tt, no strip
+    sums), cached per grid shape (corner at the origin)."""
+    A = halfspace(grid, material)
+    kernels = [A.kernels[c] for c in _TT]
+    return BlockToeplitz(*kernels, grid.shape), PeriodicBlockInverse(*kernels, grid.shape), False, (0.0, 0.0)
 
 
 #: CONTACT's offset of the spin term in rolling problems, in units of the rolling step dq:
@@ -283,10 +283,10 @@ def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage
     if not (dq > 0 and speed > 0):
         raise InputError(f"TANG: dq and speed must be > 0, got dq={dq!r}, speed={speed!r}")
     window = _Window.around(grid, normal.contact)
-    apply, from_normal, diag, precond = _steady_operator(window.grid.at_origin(), material, dq)
+    operators, from_normal = _steady_operator(window.grid.at_origin(), material, dq)
     W = window.cut(_rigid_slip(grid, creepage, spin_field, dq)) * dq \
         + from_normal(window.cut(normal.pressure))
-    out = _solve(normal, window, friction, apply, W, diag, precond, initial, tol)
+    out = _solve(normal, window, friction, operators, W, initial, tol)
     return _result(normal, *out, speed=speed, dq=dq, creepage=creepage)
 
 
@@ -311,9 +311,8 @@ def solve_shift(normal: NormalSolution, material: ContactMaterial, mu, shift, *,
     W = np.stack([np.full(window.grid.shape, wx), np.full(window.grid.shape, wy)])
     if previous is not None:
         W = W - space.tangential_stacked(window.cut(np.stack([previous.px, previous.py])))
-    out = _solve(normal, window, friction, space.tangential_stacked, W,
-                 _centre(space.kernels["xx"], space.kernels["yy"], window.grid),
-                 _masked_preconditioner(space), initial or previous, tol)
+    out = _solve(normal, window, friction, _tangential_operator(window.grid.at_origin(), material),
+                 W, initial or previous, tol)
     return _result(normal, *out, shift=(wx, wy))
 
 
@@ -356,9 +355,8 @@ def solve_transient(normal: NormalSolution, material: ContactMaterial, mu, creep
     if material.K != 0.0:  # pressure (unchanged over the step) acting on the tangential slip
         pn = window.cut(normal.pressure)
         W = W + np.stack(A.tangential_from_normal(pn)) - np.stack(B.tangential_from_normal(pn))
-    out = _solve(normal, window, friction, A.tangential_stacked, W,
-                 _centre(A.kernels["xx"], A.kernels["yy"], window.grid),
-                 _masked_preconditioner(A), previous, tol)
+    out = _solve(normal, window, friction, _tangential_operator(window.grid.at_origin(), material),
+                 W, previous, tol)
     res = _result(normal, *out, creepage=creepage)
     if speed:
         power = -float(np.sum(res.px * res.sx + res.py * res.sy)) * grid.element_area / dt

@@ -1,10 +1,14 @@
 """The active-set Newton solver behind TANG (:mod:`railti.model.contact.tang`).
 
-A tangential problem is handed over as S = W + L p on the contact area: L(p) → u the linear
+A tangential problem is handed over as S = W + L p on the contact area: L the linear
 influence operator of the problem [m/Pa] on stacked tractions p = (p_x, p_y) of shape
-(2, nx, ny), W the slip without traction [m], the element self-influence (L_xx, L_yy) and a
-preconditioner ≈ L⁻¹ on the adhesion area. Coulomb's law closes it: S = 0 and |p| ≤ μ_s p_n in
-adhesion, p = −μ_k p_n S/|S| in slip.
+(2, nx, ny) (a :class:`~railti.kernels.tang.BlockToeplitz`), W the slip without traction [m]
+and a preconditioner ≈ L⁻¹ (a :class:`~railti.kernels.tang.PeriodicBlockInverse`, for steady
+rolling followed by the strip sums that invert the difference along x). Coulomb's law closes
+it: S = 0 and |p| ≤ μ_s p_n in adhesion, p = −μ_k p_n S/|S| in slip.
+
+The iteration works on the values of the contact elements only (arrays (2, nc) in the order
+of the flat grid index); mat-vecs scatter them into the FFT buffer and gather them back.
 """
 
 from __future__ import annotations
@@ -12,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from railti.errors import SolverError
+from railti.kernels.tang import (BlockToeplitz, PeriodicBlockInverse, newton_preconditioner,
+                                 strip_sum_from_leading_edge)
 from railti.model.contact.krylov import gmres
 
 
@@ -19,20 +25,29 @@ class Problem:
     """S = W + L p on a contact set with Coulomb friction.
 
     contact: bool mask (nx, ny); pressure: p_n (nx, ny) [Pa]; friction: a Friction;
-    apply(p) -> u: the operator L [m/Pa] on stacked (2, nx, ny) arrays; W: (2, nx, ny) [m];
-    diag = (L_xx, L_yy) of one element [m/Pa]; precond(r, adhesion) ≈ L⁻¹ r on the adhesion
-    area, r stacked (2, nx, ny).
+    operator: L [m/Pa] (BlockToeplitz); W: (2, nx, ny) [m]; inverse: ≈ A⁻¹ on the periodic grid
+    (PeriodicBlockInverse); transport: steady rolling, L ≈ A·D with D the backward difference
+    along x (the preconditioner adds the strip sums D⁻¹); coupling: (L_xx, L_yy) at offset −dx
+    (the leading neighbour), used with ``transport``.
     """
 
-    def __init__(self, contact, pressure, friction, apply, W, diag, precond):
+    def __init__(self, contact, pressure, friction, operator: BlockToeplitz, W,
+                 inverse: PeriodicBlockInverse, transport: bool = False,
+                 coupling: tuple[float, float] = (0.0, 0.0)):
         self.contact = contact
-        self.precond = precond
-        self.diag = diag
         self.friction = friction
-        self.apply = apply
+        self.operator = operator
+        self.inverse = inverse
+        self.transport = bool(transport)
+        self.coupling = coupling
         self.W = np.asarray(W, dtype=np.float64)
         self.bound_s = friction.static * pressure
         self.bound_k = friction.kinetic * pressure
+
+    def precondition(self, r: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """≈ L⁻¹ r on the area ``mask`` for stacked fields r (2, nx, ny); a new array."""
+        z = self.inverse.solve(r)
+        return strip_sum_from_leading_edge(z, mask) if self.transport else z.copy()
 
 
 # GMRES tolerance of the Newton steps while the partition still changes; once it is fixed the
@@ -55,46 +70,50 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
     """
     C = prob.contact
     shape = C.shape
-    W = prob.W
-    g = prob.bound_k
+    cells = np.flatnonzero(C)
+    index = prob.operator.index(cells)  # (2, nc) buffer positions of the contact elements
+    W = prob.W.reshape(2, -1)[:, cells]
+    g = prob.bound_k.reshape(-1)[cells]
+    bound_s = prob.bound_s.reshape(-1)[cells]
     g_safe = np.where(g > 0, g, 1.0)
     if initial is not None and initial[1].shape == shape:
-        p = initial[0] * C
-        slip = initial[1] & C
+        p = initial[0].reshape(2, -1)[:, cells].astype(np.float64)
+        slip = initial[1].reshape(-1)[cells].copy()
     else:
         # no warm start: the preconditioner's approximation of the adhesive solution, L⁻¹(−W)
         # (for steady rolling FASTSIM's strip integration of the rigid slip), slipping where
         # it exceeds the traction bound
-        p = np.where(C, prob.precond(np.where(C, -W, 0.0), C), 0.0)
-        slip = C & (np.hypot(p[0], p[1]) > prob.bound_s)
+        p = prob.precondition(np.where(C, -prob.W, 0.0), C).reshape(2, -1)[:, cells]
+        slip = np.hypot(p[0], p[1]) > bound_s
     theta = np.arctan2(p[1], p[0])
     p = np.where(slip, g * np.stack([np.cos(theta), np.sin(theta)]), p)
-    wscale = float(np.hypot(W[0], W[1])[C].max(initial=0.0))
+    wscale = float(np.hypot(W[0], W[1]).max(initial=0.0))
     inner_total, moved, res = 0, 0, np.inf
     S = None  # slip of the current tractions, when already known
     for outer in range(1, max_outer + 1):
         if S is None:
-            S = W + prob.apply(p)
-        adh = C & ~slip
+            S = W + prob.operator.apply_at(p, index)
+        adh = ~slip
         t = np.stack([-np.sin(theta), np.cos(theta)])
         Ft = t[0] * S[0] + t[1] * S[1]
-        scale = max(wscale, float(np.hypot(S[0], S[1])[C].max(initial=0.0))) or 1.0
-        res = max(float(np.hypot(S[0], S[1])[adh].max(initial=0.0)),
-                  float(np.abs(Ft)[slip].max(initial=0.0))) / scale
+        Snorm = np.hypot(S[0], S[1])
+        scale = max(wscale, float(Snorm.max(initial=0.0))) or 1.0
+        res = max(float(Snorm[adh].max(initial=0.0)),
+                  float(np.abs(Ft[slip]).max(initial=0.0))) / scale
         if outer > 1 and moved == 0 and res <= tol:
-            return p, np.where(slip, S, 0.0), adh, outer - 1, inner_total, res
+            return _fields(prob, cells, p, slip, S, outer - 1, inner_total, res)
         # |S·p|/g²: equal to −S·p/g² at the solution; the absolute value keeps the step well
         # posed for slip elements whose slip still runs along their traction
-        kappa = np.where(slip, np.abs(S[0] * p[0] + S[1] * p[1]) / (g_safe * g_safe), 0.0)
+        kappa = np.abs(S[0] * p[0] + S[1] * p[1]) / (g_safe * g_safe)
         rtol = _RTOL_MOVING if (outer == 1 or moved) else float(np.clip(0.3 * tol / res, 1e-12, _RTOL_MOVING))
-        dp, dphi, its = _newton_step(prob, adh, slip, t, kappa, S, Ft, rtol)
+        dp, dphi, its = _newton_step(prob, cells, index, slip, t, kappa, S, Ft, rtol)
         inner_total += its
         p = np.where(adh, p + dp, p)
         theta = np.where(slip, theta + dphi / g_safe, theta)
         p = np.where(slip, g * np.stack([np.cos(theta), np.sin(theta)]), p)
         # partition update
-        S = W + prob.apply(p)
-        to_slip = adh & (np.hypot(p[0], p[1]) > prob.bound_s)
+        S = W + prob.operator.apply_at(p, index)
+        to_slip = adh & (np.hypot(p[0], p[1]) > bound_s)
         back = slip & ((S[0] * p[0] + S[1] * p[1]) > 0.0)
         moved = int(to_slip.sum() + back.sum())
         if moved:
@@ -107,45 +126,72 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
                       residual=res, iterations=max_outer)
 
 
-def _newton_step(prob: Problem, adh, slip, t, kappa, S, Ft, rtol):
+def _fields(prob: Problem, cells, p, slip, S, outer, inner, res):
+    """(p, S, adhesion, outer, inner, residual) on the grid from the contact elements' values."""
+    shape = prob.contact.shape
+    pf = np.zeros((2,) + shape)
+    Sf = np.zeros((2,) + shape)
+    pf.reshape(2, -1)[:, cells] = p
+    Sf.reshape(2, -1)[:, cells] = np.where(slip, S, 0.0)
+    adh = np.zeros(shape, dtype=bool)
+    adh.reshape(-1)[cells] = ~slip
+    return pf, Sf, adh, outer, inner, res
+
+
+def _newton_step(prob: Problem, cells, index, slip, t, kappa, S, Ft, rtol):
     """Solve J (δp_adh, δφ_slip) = −(S_adh, S·t_slip); δφ = g δθ is the traction step along t.
-    Returns (δp (2, nx, ny), δφ (nx, ny), mat-vecs). Unknowns are gathered by index arrays."""
-    shape = adh.shape
-    ai, aj = np.nonzero(adh)
-    si, sj = np.nonzero(slip)
-    na, ns = ai.size, si.size
-    ts = t[:, si, sj]  # (2, ns) slip directions
-    ks = kappa[si, sj]
-
-    def embed(v):
-        q = np.zeros((2,) + shape)
-        q[:, ai, aj] = v[:2 * na].reshape(2, na)
-        q[:, si, sj] = ts * v[2 * na:]
-        return q
-
-    def matvec(v):
-        u = prob.apply(embed(v))
-        us = u[:, si, sj]
-        return np.concatenate([u[:, ai, aj].ravel(), ts[0] * us[0] + ts[1] * us[1] + ks * v[2 * na:]])
-
-    b = -np.concatenate([S[:, ai, aj].ravel(), Ft[si, sj]])
+    Returns (δp (2, nc), δφ (nc,), mat-vecs) on the contact elements. Unknowns: (δp_x of the
+    adhesion elements, δp_y of them, δφ of the slip elements)."""
+    a = np.flatnonzero(~slip)
+    s = np.flatnonzero(slip)
+    na, ns = a.size, s.size
+    b = -np.concatenate([S[0, a], S[1, a], Ft[s]])
     n = 2 * na + ns
     if n == 0 or not np.any(b):
-        return np.zeros((2,) + shape), np.zeros(shape), 0
-    slip_diag = ts[0] * ts[0] * prob.diag[0] + ts[1] * ts[1] * prob.diag[1] + ks
+        return np.zeros_like(S), np.zeros(cells.size), 0
+    ts = np.ascontiguousarray(t[:, s])  # (2, ns) slip directions
+    ks = kappa[s]
+    op = prob.operator
+    # buffer positions of the mat-vec's traction values: x and y of adhesion, x and y of slip
+    where = np.concatenate([index[0, a], index[1, a], index[0, s], index[1, s]])
+    values = np.empty(2 * na + 2 * ns)
+
+    def matvec(v):
+        values[:2 * na] = v[:2 * na]
+        vs = v[2 * na:]
+        np.multiply(ts[0], vs, out=values[2 * na:2 * na + ns])
+        np.multiply(ts[1], vs, out=values[2 * na + ns:])
+        u = op.apply_at(values, where)
+        out = u[:n].copy()
+        out[2 * na:] = ts[0] * u[2 * na:2 * na + ns] + ts[1] * u[2 * na + ns:] + ks * vs
+        return out
+
+    slip_diag = ts[0] * ts[0] * op.centre[0] + ts[1] * ts[1] * op.centre[1] + ks
+    shape = prob.contact.shape
+    kind = np.zeros(shape, dtype=np.int8)
+    pos = np.zeros(shape, dtype=np.int32)
+    kind.reshape(-1)[cells[a]] = 1
+    kind.reshape(-1)[cells[s]] = 2
+    pos.reshape(-1)[cells[a]] = np.arange(na, dtype=np.int32)
+    pos.reshape(-1)[cells[s]] = np.arange(ns, dtype=np.int32)
+    residual = np.zeros((2,) + shape)
+    flat = residual.reshape(2, -1)
+    adh_cells = cells[a]
 
     def precond(v):
-        r = np.zeros((2,) + shape)
-        r[:, ai, aj] = v[:2 * na].reshape(2, na)
-        z = prob.precond(r, adh)
-        return np.concatenate([z[:, ai, aj].ravel(), v[2 * na:] / slip_diag])
+        flat[0, adh_cells] = v[:na]
+        flat[1, adh_cells] = v[na:2 * na]
+        z = prob.inverse.solve(residual)
+        return newton_preconditioner(z, kind, pos, np.ascontiguousarray(v[2 * na:]), slip_diag, ts,
+                                     np.empty(n), na, prob.transport, prob.coupling)
 
     # long restart cycles: GMRES(40) was seen to stagnate on tractcurv; the basis is capped at
     # about 100 MB for very large grids
     restart = int(np.clip(1.2e7 / n, 30, 100))
     v, its = gmres(matvec, b, precond, rtol=rtol, restart=restart, max_restarts=3)
-    dp = np.zeros((2,) + shape)
-    dp[:, ai, aj] = v[:2 * na].reshape(2, na)
-    dphi = np.zeros(shape)
-    dphi[si, sj] = v[2 * na:]
+    dp = np.zeros_like(S)
+    dp[0, a] = v[:na]
+    dp[1, a] = v[na:2 * na]
+    dphi = np.zeros(cells.size)
+    dphi[s] = v[2 * na:]
     return dp, dphi, its
