@@ -336,17 +336,24 @@ def test_packed_outputs_equal_the_padded_ones(track, monkeypatch):
     # gap_grids takes the packed outputs; through a replaced gap_from_rail (a benchmark's
     # NumPy baseline, a call counter) it takes that one's padded outputs: the same grids
     pose2, patches = _loaded(track, -0.009, -0.0216)
-    jobs = [(pose, p)] + [(pose2, q) for q in patches]
+    # (the last job's pose equals the one before: its row is copied, not rebuilt)
+    jobs = [(pose, p)] + [(pose2, q) for q in patches] + [(replace(pose2), patches[0])]
     direct = gap_grids(track, jobs, 2e-4)
     calls = []
 
     def counted(params, tables):
-        calls.append(len(params))
+        calls.append(params.copy())
         return kgap.KERNEL_GAP_FROM_RAIL(params, tables)
 
     monkeypatch.setattr(kgap, "gap_from_rail", counted)
     through = gap_grids(track, jobs, 2e-4)
-    assert calls == [len(jobs)]
+    assert len(calls) == 1
+    # the parameter rows are kernel_row's (the copied one included), bit for bit
+    for row, (pose_k, p_k), (g, _h, _n) in zip(calls[0], jobs, direct):
+        c = math.cos(p_k.contact_angle)
+        assert np.array_equal(row, kernel_row(track, pose_k, (p_k.point[0] + g.x0, g.dx,
+                                                                p_k.y_rail + g.y0 * c,
+                                                                g.dy * c, g.nx, g.ny)))
     for (g, h, n), (g2, h2, n2) in zip(direct, through):
         assert g == g2 and np.array_equal(h, h2) and np.array_equal(n, n2)
         assert h.flags.c_contiguous and n.flags.c_contiguous

@@ -374,7 +374,7 @@ def _gap(mode: ti.template(), serial: ti.template(), wheel_irregular: ti.i32, ta
                     # (α, y_d, h) solution minus its start from the previous columns, at the row
                     # before (the start's error, smooth along the column)
                     corr = ti.Vector([0.0, 0.0, 0.0], dt=ti.f64)
-                    corr_row = -1  # its row (-1: none)
+                    corr_row = -2  # its row (-2: none)
                     i = 0
                     if not on_rail:
                         # a column beyond the rail profile's table: no rail surface along it
@@ -580,25 +580,26 @@ def _outputs(params: np.ndarray, packed: bool = False):
     iterations, zeros beyond each patch's grid (m = P·nx_max·ny_max). Packed: per patch
     (h (nx, ny), normal (nx, ny, 3), partner (nx, ny, 2), iterations (nx, ny)), each a
     C-contiguous block of the buffers (m = Σ nx·ny, no padding)."""
-    P = params.shape[0]
-    sizes = [(int(nx), int(ny)) for nx, ny in params[:, 18:20].tolist()]
-    nx_max, ny_max = max(nx for nx, _ in sizes), max(ny for _, ny in sizes)
-    m = sum(nx * ny for nx, ny in sizes) if packed else P * nx_max * ny_max
-    flat, iters = np.empty(6 * m), np.empty(m, dtype=np.int32)
-    args = (nx_max, ny_max, int(packed), m, flat, iters)
+    sizes = params[:, 18:20].tolist()
+    nx_max, ny_max = int(max(r[0] for r in sizes)), int(max(r[1] for r in sizes))
     if not packed:
-        return args, (flat[:m].reshape(P, nx_max, ny_max),
-                      flat[m:4 * m].reshape(P, nx_max, ny_max, 3),
-                      flat[4 * m:].reshape(P, nx_max, ny_max, 2),
-                      iters.reshape(P, nx_max, ny_max))
+        P = len(sizes)
+        m = P * nx_max * ny_max
+        flat, iters = np.empty(6 * m), np.empty(m, dtype=np.int32)
+        return (nx_max, ny_max, 0, m, flat, iters), (
+            flat[:m].reshape(P, nx_max, ny_max), flat[m:4 * m].reshape(P, nx_max, ny_max, 3),
+            flat[4 * m:].reshape(P, nx_max, ny_max, 2), iters.reshape(P, nx_max, ny_max))
+    m = int(sum(nx * ny for nx, ny in sizes))
+    flat, iters = np.empty(6 * m), np.empty(m, dtype=np.int32)
+    normal, partner = flat[m:4 * m], flat[4 * m:]
     views, o = [], 0
     for nx, ny in sizes:
+        nx, ny = int(nx), int(ny)
         e = o + nx * ny
-        views.append((flat[o:e].reshape(nx, ny), flat[m + 3 * o:m + 3 * e].reshape(nx, ny, 3),
-                      flat[4 * m + 2 * o:4 * m + 2 * e].reshape(nx, ny, 2),
-                      iters[o:e].reshape(nx, ny)))
+        views.append((flat[o:e].reshape(nx, ny), normal[3 * o:3 * e].reshape(nx, ny, 3),
+                      partner[2 * o:2 * e].reshape(nx, ny, 2), iters[o:e].reshape(nx, ny)))
         o = e
-    return args, views
+    return (nx_max, ny_max, 1, m, flat, iters), views
 
 
 # (mode, serial): a serial kernel's launch skips the thread pool (~50 µs here, and the second
@@ -616,7 +617,8 @@ def _launch(mode: int, params, tables, packed: bool = False, wheel_irregular=Non
     tables = tuple(np.ascontiguousarray(t, dtype=np.float64) for t in tables)
     args, out = _outputs(params, packed)
     threads = thread_count()
-    serial = threads == 1 or float(np.dot(params[:, 18], params[:, 19])) < _SERIAL_POINTS
+    serial = threads == 1 or (float(np.dot(params[:, 18], params[:, 19])) if not packed
+                              else args[3]) < _SERIAL_POINTS
     irregular = _irregular(tables) if wheel_irregular is None else int(bool(wheel_irregular))
     _LAUNCH[mode, serial](irregular, _TASKS_PER_THREAD * threads, *args[:4], params, *tables,
                           *args[4:])

@@ -49,7 +49,12 @@ def gap_grids(track: Track, jobs, element_size: float,
         c = math.cos(p.contact_angle)
         x0 = p.point[0] + g.x0
         y0 = p.y_rail + g.y0 * c
-        params[k] = kernel_row(track, pose, (x0, g.dx, y0, g.dy * c, g.nx, g.ny))
+        if k > 0 and (pose is jobs[k - 1][0] or pose == jobs[k - 1][0]):
+            # the wheel's next patch (~4 µs less than a new row): only the grid differs
+            params[k] = params[k - 1]
+            params[k, 14:20] = (x0, g.dx, y0, g.dy * c, g.nx, g.ny)
+        else:
+            params[k] = kernel_row(track, pose, (x0, g.dx, y0, g.dy * c, g.nx, g.ny))
         box = [min(box[0], x0), max(box[1], x0 + g.nx * g.dx),
                min(box[2], y0), max(box[3], y0 + g.ny * g.dy * c)]
     if wheel_surface is None and rail_surface is None:
@@ -96,6 +101,8 @@ def checked_gap(h: np.ndarray, iterations: np.ndarray, grid: Grid, where: str) -
 
 def _checked_in_place(h: np.ndarray, iterations: np.ndarray, where: str) -> np.ndarray:
     """:func:`checked_gap` on a patch's own (nx, ny) gap ``h``, set in place and returned."""
+    if iterations.min() >= 0:
+        return h
     failed = iterations < 0
     if failed.any():
         overlap = np.pad(np.where(failed, 1.0, h) < 0.0, 1)
