@@ -336,7 +336,7 @@ def test_newton_preconditioner_kernel_matches_numpy(transport):
     angle = rng.random(ns) * 2 * np.pi
     t = np.ascontiguousarray(np.stack([-np.sin(angle), np.cos(angle)]))
     coupling = (-0.9, -0.7)
-    got = newton_preconditioner(z, kind, pos, rs, d, t, np.empty(2 * na + ns), na, transport, coupling)
+    got = newton_preconditioner(z, kind, pos, rs, d, t, na, transport, coupling)
     want = newton_preconditioner_numpy(z, kind, pos, rs, d, t, na, transport, coupling)
     np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-14)
     if not transport:  # without transport: z in adhesion, the diagonal in slip

@@ -10,7 +10,7 @@ than the sums (as for FASTSIM), and a serial launch does not wait for a busy sec
 
 import numpy as np
 
-from railti.kernels import Relaunch, runtime
+from railti.kernels import BoundLaunch, Relaunch, runtime
 
 ti = runtime()
 
@@ -201,11 +201,13 @@ class PeriodicBlockInverse:
         self._spec = np.empty((2, nx, ny // 2 + 1), dtype=complex)
         self._prod = np.empty_like(self._spec)
         self._tmp = np.empty((nx, ny // 2 + 1), dtype=complex)
-        self._out = np.empty((2, nx, ny))
+        self._out = self.out = np.empty((2, nx, ny))
+        #: the Newton steps' strip preconditioner on :attr:`out`
+        self.strips = StripPreconditioner(self.out)
 
     def solve(self, r: np.ndarray) -> np.ndarray:
         """z ≈ K⁻¹ r on stacked fields (2, nx, ny) [m → Pa]; returns the kept output buffer
-        (valid until the next call)."""
+        :attr:`out` (valid until the next call)."""
         r = np.ascontiguousarray(r, dtype=np.float64)
         spec, prod, tmp = self._spec, self._prod, self._tmp
         if _pocketfft is not None:
@@ -235,8 +237,11 @@ def _newton_precond(z: ti.types.ndarray(dtype=ti.f64, ndim=3),
                     d: ti.types.ndarray(dtype=ti.f64, ndim=1),
                     t: ti.types.ndarray(dtype=ti.f64, ndim=2),
                     out: ti.types.ndarray(dtype=ti.f64, ndim=1),
-                    na: ti.i32, transport: ti.i32, cxx: ti.f64, cyy: ti.f64):
+                    sizes: ti.types.ndarray(dtype=ti.i32, ndim=1),
+                    coupling: ti.types.ndarray(dtype=ti.f64, ndim=1)):
     nx = z.shape[1]
+    na, transport = sizes[0], sizes[1]
+    cxx, cyy = coupling[0], coupling[1]
     ti.loop_config(serialize=True)
     for j in range(z.shape[2]):
         ax, ay, zprev = 0.0, 0.0, 0.0
@@ -270,26 +275,60 @@ def _newton_precond(z: ti.types.ndarray(dtype=ti.f64, ndim=3),
             prev = kd
 
 
-_PRECOND = Relaunch(_newton_precond)
-
-
-def newton_preconditioner(z, kind, pos, rs, d, t, out, na: int, transport: bool,
-                          coupling: tuple[float, float]) -> np.ndarray:
+class StripPreconditioner:
     """The strip part of TANG's Newton-step preconditioner, from the leading edge (+x) of
-    each strip (x line) j; writes and returns ``out`` (2·na + ns,).
+    each strip (x line) j, on the (2, nx, ny) array ``z`` that holds ≈ L⁻¹ of the adhesion
+    residuals (the periodic inverse's output) at each call.
 
-    z (2, nx, ny): ≈ L⁻¹ of the adhesion residuals (periodic inverse); kind (nx, ny) int8:
-    0 outside the contact, 1 adhesion, 2 slip; pos (nx, ny) int32: the element's number
-    among the adhesion (a) or slip (s) elements; rs, d, t[0], t[1] (ns,): slip residuals,
-    slip diagonals (t·L t + κ) and slip directions. Adhesion unknowns (a, na + a): z, or with
-    ``transport`` (steady rolling, L ≈ A·D) its sum along x inside each adhesion run (the
-    inverse of the backward difference D). Slip unknowns 2·na + s: rs/d, or with
-    ``transport`` the bidiagonal solve along the strip: the leading neighbour's coupling
-    coupling = (L_xx, L_yy) at offset −dx, projected on t, is taken off first (forward
-    substitution, block lower triangular along the rolling direction)."""
-    _PRECOND(z, kind, pos, rs, d, t, out, int(na), int(bool(transport)),
-             float(coupling[0]), float(coupling[1]))
-    return out
+    :meth:`prepare` sets a partition: kind (nx, ny) int8: 0 outside the contact, 1 adhesion,
+    2 slip; pos (nx, ny) int32: the element's number among the adhesion (a) or slip (s)
+    elements; d, t[0], t[1] (ns,): slip diagonals (t·L t + κ) and slip directions. A call
+    with the slip residuals rs (ns,) returns the preconditioned vector (2·na + ns,) (a view
+    of a kept buffer): adhesion unknowns (a, na + a) get z, or with ``transport`` (steady
+    rolling, L ≈ A·D) its sum along x inside each adhesion run (the inverse of the backward
+    difference D); slip unknowns 2·na + s get rs/d, or with ``transport`` the bidiagonal
+    solve along the strip: the leading neighbour's influence coupling = (L_xx, L_yy) at
+    offset −dx, projected on t, is taken off first (forward substitution, block lower
+    triangular along the rolling direction). Buffers of the largest size are bound to one
+    launch (~1 µs instead of ~25 through Taichi's call).
+    """
+
+    def __init__(self, z: np.ndarray):
+        nx, ny = z.shape[1:]
+        size = nx * ny
+        self.kind = np.zeros((nx, ny), dtype=np.int8)
+        self.pos = np.zeros((nx, ny), dtype=np.int32)
+        self.rs, self.d = np.zeros(size), np.ones(size)
+        self.t = np.zeros((2, size))
+        self.out = np.zeros(2 * size)
+        self.sizes = np.zeros(2, dtype=np.int32)   # na, transport
+        self.coupling = np.zeros(2)
+        self.n = 0
+        self._launch = BoundLaunch(_newton_precond, z, self.kind, self.pos, self.rs, self.d,
+                                   self.t, self.out, self.sizes, self.coupling)
+
+    def prepare(self, kind, pos, d, t, na: int, transport: bool, coupling: tuple[float, float]):
+        ns = d.size
+        self.kind[:] = kind
+        self.pos[:] = pos
+        self.d[:ns] = d
+        self.t[:, :ns] = t
+        self.sizes[:] = (int(na), int(bool(transport)))
+        self.coupling[:] = coupling
+        self.n = 2 * int(na) + ns
+
+    def __call__(self, rs: np.ndarray) -> np.ndarray:
+        self.rs[:rs.size] = rs
+        self._launch()
+        return self.out[:self.n]
+
+
+def newton_preconditioner(z, kind, pos, rs, d, t, na: int, transport: bool,
+                          coupling: tuple[float, float]) -> np.ndarray:
+    """One call of :class:`StripPreconditioner` (a new array)."""
+    strips = StripPreconditioner(np.ascontiguousarray(z, dtype=np.float64))
+    strips.prepare(kind, pos, d, t, na, transport, coupling)
+    return strips(rs).copy()
 
 
 def newton_preconditioner_numpy(z, kind, pos, rs, d, t, na: int, transport: bool,

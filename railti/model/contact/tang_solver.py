@@ -16,8 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from railti.errors import SolverError
-from railti.kernels.tang import (BlockToeplitz, PeriodicBlockInverse, newton_preconditioner,
-                                 strip_sum_from_leading_edge)
+from railti.kernels.tang import BlockToeplitz, PeriodicBlockInverse, strip_sum_from_leading_edge
 from railti.model.contact.krylov import gmres
 
 
@@ -53,6 +52,7 @@ class Problem:
 # GMRES tolerance of the Newton steps while the partition still changes; once it is fixed the
 # tolerance is set to just reach ``tol`` in one step (the equations are nearly linear then)
 _RTOL_MOVING = 0.1
+_RTOL_FIRST_CALM = 1e-2  # (12 Hertzian and transient cases: 6 % fewer mat-vecs than none)
 
 
 def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: int = 100):
@@ -89,6 +89,7 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
     p = np.where(slip, g * np.stack([np.cos(theta), np.sin(theta)]), p)
     wscale = float(np.hypot(W[0], W[1]).max(initial=0.0))
     inner_total, moved, res = 0, 0, np.inf
+    calm = 0
     S = None  # slip of the current tractions, when already known
     for outer in range(1, max_outer + 1):
         if S is None:
@@ -105,7 +106,15 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
         # |S·p|/g²: equal to −S·p/g² at the solution; the absolute value keeps the step well
         # posed for slip elements whose slip still runs along their traction
         kappa = np.abs(S[0] * p[0] + S[1] * p[1]) / (g_safe * g_safe)
-        rtol = _RTOL_MOVING if (outer == 1 or moved) else float(np.clip(0.3 * tol / res, 1e-12, _RTOL_MOVING))
+        if outer == 1 or moved:
+            rtol, calm = _RTOL_MOVING, 0
+        else:
+            # partition unchanged: the tolerance that reaches ``tol`` in this step, but no
+            # lower than _RTOL_FIRST_CALM in the first such step (an element that still
+            # changes state then costs a step of two decades, not of the full ones)
+            calm += 1
+            goal = 0.3 * tol / res
+            rtol = float(np.clip(max(goal, _RTOL_FIRST_CALM) if calm == 1 else goal, 1e-12, _RTOL_MOVING))
         dp, dphi, its = _newton_step(prob, cells, index, slip, t, kappa, S, Ft, rtol)
         inner_total += its
         p = np.where(adh, p + dp, p)
@@ -178,12 +187,14 @@ def _newton_step(prob: Problem, cells, index, slip, t, kappa, S, Ft, rtol):
     flat = residual.reshape(2, -1)
     adh_cells = cells[a]
 
+    strips = prob.inverse.strips
+    strips.prepare(kind, pos, slip_diag, ts, na, prob.transport, prob.coupling)
+
     def precond(v):
         flat[0, adh_cells] = v[:na]
         flat[1, adh_cells] = v[na:2 * na]
-        z = prob.inverse.solve(residual)
-        return newton_preconditioner(z, kind, pos, np.ascontiguousarray(v[2 * na:]), slip_diag, ts,
-                                     np.empty(n), na, prob.transport, prob.coupling)
+        prob.inverse.solve(residual)  # into prob.inverse.out, the strips' input
+        return strips(v[2 * na:])
 
     # long restart cycles: GMRES(40) was seen to stagnate on tractcurv; the basis is capped at
     # about 100 MB for very large grids
