@@ -47,7 +47,9 @@ def _kernel_starts(locus):
 def test_sweep_equals_the_reference_from_the_same_starts(track, slices):
     # Each slice of the sweep starts from its neighbours' angles; the NumPy iteration started
     # from those same angles must reach the same points: the same Newton iteration in other
-    # arithmetic (cos/sin carried by rotations), to rounding: 1e-14 m and 1e-11 rad.
+    # arithmetic (cos/sin carried by rotations), to rounding: 1e-14 m and 1e-11 rad. (The
+    # sweep accepts a last step below 3e-8 rad, the reference 1e-9 rad: the error left after
+    # a step d is ~(G'''/2G'') d^2; measured on these poses: 3e-14 rad, 1.3e-14 m in x.)
     loci = wr.contact_loci(track, POSES, slices)
     for pose, locus in zip(POSES, loci):
         ref = wr.contact_locus(track, pose, slices, _kernel_starts(locus))
@@ -162,6 +164,76 @@ def test_patches_equal_combine_and_creepages(track, distance):
                 assert (a.A, a.B, a.gap0) == (b.A, b.B, b.gap0)  # the kept candidate's data
     # overlapping intervals merge at any distance (6 here); tread and flange only at 25 mm
     assert merged >= (6 if distance < 0.01 else 7)
+
+
+# flange contacts at large yaw and roll, the wheel far over to either side (the flange minimum
+# against the gauge corner, next to its cut face), and a centred wheel rolled hard
+EXTREME = [wr.Pose(lat, 0.0, roll, yaw) for lat in (-0.012, 0.012) for yaw in (-0.04, 0.04)
+           for roll in (-0.004, 0.004)] + [wr.Pose(0.0, 0.0, 0.01, 0.0)]
+
+
+def test_search_equals_the_reference_search_at_extreme_poses(track):
+    # As test_search_equals_the_reference_search (its tolerances and their reasons), on poses
+    # beyond the Manchester cases: the sweep's accepted steps and the cached radii must not
+    # move any point, whatever the contact.
+    found = 0
+    for pose in EXTREME:
+        for side_pose in (pose, pose.mirrored()):
+            ref = wr.search_contacts_reference(track, side_pose)
+            got = wr.search_contacts(track, side_pose)
+            assert len(got) == len(ref)
+            found += len(got)
+            for a, b in zip(got, ref):
+                assert a.y_wheel == pytest.approx(b.y_wheel, abs=1e-9)
+                assert a.y_rail == pytest.approx(b.y_rail, abs=1e-9)
+                np.testing.assert_allclose(a.point, b.point, rtol=0, atol=1e-9)
+                assert a.gap0 == pytest.approx(b.gap0, abs=1e-14)
+                assert a.contact_angle == pytest.approx(b.contact_angle, abs=1e-8)
+                assert a.A == pytest.approx(b.A, rel=1e-8)
+                assert a.B == pytest.approx(b.B, rel=1e-6)
+                assert a.theta == pytest.approx(b.theta, abs=1e-10)
+    assert found >= len(EXTREME) * 2
+
+
+def test_cached_radii_give_the_same_search(track):
+    # The slice radii r0 + z_w are written by the first launch on a slice grid and read by
+    # the later ones (kept with the grid): a search on a fresh grid (radii computed) and the
+    # same search again (radii read) must agree exactly, and so must the grid's loci and
+    # those of the same slices passed as a plain array (radii computed in that launch).
+    pose = wr.Pose(0.0045, 0.0, 0.001, 0.012)
+    step = 4.9e-5  # a grid no other test uses: its first search computes the radii
+    first = wr.ContactSearch(track, [pose, pose.mirrored()], step)
+    again = wr.ContactSearch(track, [pose, pose.mirrored()], step)
+    for a, b in zip(first.candidates, again.candidates):
+        assert [(p.y_wheel, p.gap0, p.theta) for p in a] == [(p.y_wheel, p.gap0, p.theta)
+                                                              for p in b]
+    plain = wr.contact_loci(track, [pose], np.array(wr._search_slices(track, step)))[0]
+    cached = first.candidates[0][0].locus
+    np.testing.assert_array_equal(plain.gap, cached.gap)
+    np.testing.assert_array_equal(plain.theta, cached.theta)
+
+
+def test_slices_off_the_wheel_profile_have_no_locus_point(track, slices):
+    # Slices beyond the wheel profile's ends have no radius (the kernel marks them -1): no
+    # locus point there, and the slices inside are those of the plain sweep (its state goes
+    # on from the last point inside: 0 before the first).
+    lo, hi = track.wheel.y_range
+    y = np.concatenate([[lo - 2e-3, lo - 1e-3], slices, [hi + 1e-3]])
+    locus = wr.contact_loci(track, [wr.Pose()], y)[0]
+    inside = wr.contact_loci(track, [wr.Pose()], slices)[0]
+    assert np.all(np.isnan(locus.gap[[0, 1, -1]]))
+    np.testing.assert_array_equal(locus.gap[2:-1], inside.gap)
+
+
+def test_no_slice_above_the_rail_is_an_input_error(track):
+    # The kernel counts the slices with a locus point: none (the wheelset 0.3 m off the
+    # track) is the user's error, as in the NumPy reference.
+    from railti.errors import InputError
+
+    with pytest.raises(InputError, match="no wheel slice lies above the rail"):
+        wr.ContactSearch(track, [wr.Pose(0.3, 0.0, 0.0, 0.0)])
+    with pytest.raises(InputError, match="no wheel slice lies above the rail"):
+        wr.search_contacts_reference(track, wr.Pose(0.3, 0.0, 0.0, 0.0))
 
 
 def test_more_points_than_the_kernel_keeps_is_a_solver_error(track):

@@ -10,7 +10,13 @@ G'(θ) = 0, exactly the iteration of :func:`railti.model.wheel_rail.contact_locu
 reference): steps limited to 0.1 rad, where G'' <= 0 the fixed-point step of
 tanθ = (c20 − n1 c10)/(c12 n1 − c22), converged after a step below 1e-9 rad with G'' > 0,
 at most 30 iterations; a slice whose circle point leaves the rail profile, or that does not
-converge, has no locus point (gap NaN).
+converge, has no locus point (gap NaN). The sweep over the slices accepts a last step below
+3e-8 rad instead (``_SWEPT``): from the extrapolated start 64 % of the first steps are below
+1e-9 rad, 82 % below 3e-8 rad (Manchester case 11), so a fifth of the slices is spared a
+second iteration that would only confirm the first. The error left after a step δ is of
+order (G'''/2G'') δ²: measured 3e-14 rad (1.3e-14 m at the point) against the reference
+iterated to 1e-9 rad, on the poses of tests/test_contact_search.py. The refinement and patch
+points (:func:`_point`) keep 1e-9 rad.
 
 With ``search`` set, the same launch then finds the potential contact points of the sampled
 locus as :func:`railti.model.wheel_rail.search_contacts` does: interior local minima of the
@@ -27,14 +33,17 @@ Y_rail (10), b (11), r0 (12), slices n (13), warm start (14: 1 = each slice from
 slices' angles, extrapolated, for an ordered sweep; 0 = from the given ``theta``),
 wheel and rail spline interval counts (15, 16), search (17: 1 = find the contact points; the
 slices then form a uniform grid), window [m] (18), half-width [m] of the second parabolic
-fit's stencil (19).
-Arrays (J, n_max): ``y_w`` [m] the slices; ``theta`` [rad] in: starting angles (without warm
-start), out: the locus angles; ``out`` (J, n_max, 5): vertical gap at vertical = 0 [m] (NaN:
-no locus point), x, y of the point in the track frame [m], rail profile coordinate y_r [m],
-rail slope dz_r/dy at y_r [-] (NaN without a locus point; θ, x, y, y_r are then those of the
-iteration's last angle, as in the NumPy reference). ``found`` (J, MAX_FOUND, len(FOUND)) and
-``count`` (J,) the contact points (count may exceed MAX_FOUND: then only the first are
-stored).
+fit's stencil (19), radii given (20: 1 = ``radius`` holds them, else the kernel writes them
+there).
+Arrays (J, n_max): ``y_w`` [m] the slices; ``radius`` [m] their radii r0 + z_w(y_w), −1 off
+the wheel profile (pose-independent: kept with a slice grid and read by later launches);
+``theta`` [rad] in: starting angles (without warm start), out: the locus angles; ``out``
+(J, n_max, 5): vertical gap at vertical = 0 [m] (NaN: no locus point), x, y of the point in
+the track frame [m], rail profile coordinate y_r [m], rail slope dz_r/dy at y_r [-] (NaN
+without a locus point; θ, x, y, y_r are then those of the iteration's last angle, as in the
+NumPy reference). ``found`` (J, MAX_FOUND, len(FOUND)) and
+``count`` (J, 2) the contact points: their count (it may exceed MAX_FOUND: then only the first
+are stored) and the count of slices with a locus point.
 
 The jobs run one after another in one serial task: a sweep of a few thousand slices takes
 ~0.1 ms, about what handing a parallel loop to the thread pool costs here.
@@ -47,7 +56,7 @@ from railti.kernels.rotation import rotate
 
 ti = runtime()
 
-N_PARAMS = 20
+N_PARAMS = 21
 N_OUT = 5
 MAX_FOUND = 16
 # columns of ``found``: wheel slice, rail coordinate, point (x, y, z) in the track frame [m],
@@ -58,6 +67,7 @@ FOUND = ("y_wheel", "y_rail", "x", "y", "z", "contact_angle", "rolling_radius", 
 _MAX_ITER = 30
 _MAX_STEP = 0.1    # rad
 _CONVERGED = 1e-9  # rad
+_SWEPT = 3e-8      # rad: the same for the slices of a sweep (module docstring)
 # Taichi compiles with fast math: the compiler may assume no NaN or inf, so a self-comparison
 # (g != g) is folded away and comparisons with inf are unreliable. The kernels test NaN with
 # ti.math.isnan and stand for "no contact" (+inf in the NumPy references) by a finite _FAR.
@@ -105,14 +115,21 @@ def _spline(tab: ti.template(), n: int, y: float, k: int):
 
 
 @ti.func
-def _slice(params: ti.template(), job: int, rail: ti.template(), R: float, yw: float,
-           th: float, ct: float, st: float, kr: int):
-    """The locus point of slice yw (radius R) from the start (θ, cosθ, sinθ): returns
-    (found, θ, cosθ, sinθ, x, y, y_r, gap, rail slope, rail interval)."""
-    c10, c11, c12 = params[job, 3], params[job, 4], params[job, 5]
-    c20, c22 = params[job, 6], params[job, 8]
-    lateral, y_rail, b = params[job, 9], params[job, 10], params[job, 11]
-    nr = ti.cast(params[job, 16], ti.i32)
+def _constants(params: ti.template(), job: int):
+    """Job's pose constants (C row-major, lateral, Y_rail, b, r0: ``params`` columns 0-12) as a
+    vector, read once per job instead of at every slice."""
+    return ti.Vector([params[job, i] for i in ti.static(range(13))], dt=ti.f64)
+
+
+@ti.func
+def _slice(k: ti.template(), nr: int, rail: ti.template(), R: float, yw: float, th: float,
+           ct: float, st: float, kr: int, tol: float):
+    """The locus point of slice yw (radius R) from the start (θ, cosθ, sinθ), k the job's
+    :func:`_constants`, nr the rail's interval count, converged after a Newton step below
+    ``tol`` [rad]: returns (found, θ, cosθ, sinθ, x, y, y_r, gap, rail slope, rail
+    interval)."""
+    c10, c11, c12, c20, c22 = k[3], k[4], k[5], k[6], k[8]
+    lateral, y_rail, b = k[9], k[10], k[11]
     y_lat = c11 * (b + yw) + lateral - y_rail
     converged = False
     z, z1, z2, y_eval = 0.0, 0.0, 0.0, 0.0  # the rail at the last evaluation
@@ -135,20 +152,20 @@ def _slice(params: ti.template(), job: int, rail: ti.template(), R: float, yw: f
         step = ti.math.clamp(step, -_MAX_STEP, _MAX_STEP)
         th += step
         ct, st = rotate(ct, st, step)
-        if g2 > 0.0 and ti.abs(step) < _CONVERGED:
+        if g2 > 0.0 and ti.abs(step) < tol:
             converged = True
             break
     lx, lz = R * st, -R * ct
     yd = b + yw
-    x = params[job, 0] * lx + params[job, 1] * yd + params[job, 2] * lz
+    x = k[0] * lx + k[1] * yd + k[2] * lz
     y = c10 * lx + c11 * yd + c12 * lz + lateral
-    zp = c20 * lx + params[job, 7] * yd + c22 * lz
+    zp = c20 * lx + k[7] * yd + c22 * lz
     y_r = y - y_rail
     gap, slope = ti.math.nan, ti.math.nan
     found = False
     if converged:
         # the rail at the final point: the last evaluation's cubic re-expanded (exact within
-        # its interval; the last step moved the point by < 1e-9 rad), else evaluated anew
+        # its interval; the last step moved the point by < tol), else evaluated anew
         d = y_r - y_eval
         if y_r >= rail[kr, 0] and y_r <= rail[kr + 1, 0]:
             c0 = rail[kr, 1]
@@ -171,7 +188,8 @@ def _point(params: ti.template(), job: int, wheel: ti.template(), rail: ti.templ
     found, x, y, y_r, gap = False, 0.0, 0.0, 0.0, ti.math.nan
     if on_wheel:
         found, th, _c, _s, x, y, y_r, gap, _slope, _kr = _slice(
-            params, job, rail, R, yw, th, ti.cos(th), ti.sin(th), -1)
+            _constants(params, job), ti.cast(params[job, 16], ti.i32), rail, R, yw, th,
+            ti.cos(th), ti.sin(th), -1, _CONVERGED)
     return found, th, x, y, y_r, gap, R
 
 
@@ -213,37 +231,50 @@ def _sampled_theta(theta: ti.template(), job: int, n: int, y0: float, step: floa
 @ti.func
 def _search(params: ti.template(), job: int, wheel: ti.template(), rail: ti.template(),
             y_w: ti.template(), theta: ti.template(), out: ti.template(),
-            found: ti.template(), count: ti.template()):
-    """The potential contact points of job's sampled locus (module docstring)."""
+            found: ti.template(), deepest: float) -> int:
+    """The potential contact points of job's sampled locus (module docstring), ``deepest``
+    [m] its least gap (_FAR without locus points); returns their count."""
     n = ti.cast(params[job, 13], ti.i32)
     y0, step = y_w[job, 0], _grid_step(y_w, job, n)
     stencil = params[job, 19]
-    deepest = _FAR
-    for s in range(n):
-        deepest = ti.min(deepest, _overlap(out, job, s, 0.0))
+    top = deepest + params[job, 18]
     m = 0
-    for k in range(1, n - 1):
-        g0, g1, g2 = (_overlap(out, job, k - 1, 0.0), _overlap(out, job, k, 0.0),
-                      _overlap(out, job, k + 1, 0.0))
-        if g1 < _HUGE and g1 <= g0 and g1 < g2 and g1 <= deepest + params[job, 18]:
-            if m < MAX_FOUND:
-                y1 = _parabola_min(y_w[job, k], step, g0, g1, g2)
-                ok_m, _t, _x, _y, _yr, gm, _R = _point(params, job, wheel, rail, y1 - stencil,
-                                                   _sampled_theta(theta, job, n, y0, step,
-                                                                  y1 - stencil))
-                ok_c, _t, _x, _y, _yr, gc, _R = _point(params, job, wheel, rail, y1,
-                                                   _sampled_theta(theta, job, n, y0, step, y1))
-                ok_p, _t, _x, _y, _yr, gp, _R = _point(params, job, wheel, rail, y1 + stencil,
-                                                   _sampled_theta(theta, job, n, y0, step,
-                                                                  y1 + stencil))
-                y2 = y1
-                if ok_m and ok_c and ok_p:
-                    y2 = _parabola_min(y1, stencil, gm, gc, gp)
-                ok, th, x, y, y_r, gap, _R = _point(params, job, wheel, rail, y2,
-                                                _sampled_theta(theta, job, n, y0, step, y2))
-                _patch(params, job, wheel, rail, found, m, ok, y2, th, x, y, y_r, gap)
-            m += 1
-    count[job] = m
+    if n >= 3:
+        g0, g1 = _overlap(out, job, 0, 0.0), _overlap(out, job, 1, 0.0)
+        for k in range(1, n - 1):
+            g2 = _overlap(out, job, k + 1, 0.0)
+            if g1 < _HUGE and g1 <= g0 and g1 < g2 and g1 <= top:
+                if m < MAX_FOUND:
+                    _refine(params, job, wheel, rail, y_w, theta, found, m, n, y0, step,
+                            stencil, y_w[job, k], g0, g1, g2)
+                m += 1
+            g0, g1 = g1, g2
+    return m
+
+
+@ti.func
+def _refine(params: ti.template(), job: int, wheel: ti.template(), rail: ti.template(),
+            y_w: ti.template(), theta: ti.template(), found: ti.template(), m: int, n: int,
+            y0: float, step: float, stencil: float, yk: float, g0: float, g1: float,
+            g2: float):
+    """Row m of ``found``: the sampled minimum at slice yk (gaps g0, g1, g2 of it and its
+    neighbours) refined by a parabola through the samples, then through the locus at
+    ± ``stencil``, and solved there."""
+    y1 = _parabola_min(yk, step, g0, g1, g2)
+    ok_m, _t, _x, _y, _yr, gm, _R = _point(params, job, wheel, rail, y1 - stencil,
+                                           _sampled_theta(theta, job, n, y0, step,
+                                                          y1 - stencil))
+    ok_c, _t, _x, _y, _yr, gc, _R = _point(params, job, wheel, rail, y1,
+                                           _sampled_theta(theta, job, n, y0, step, y1))
+    ok_p, _t, _x, _y, _yr, gp, _R = _point(params, job, wheel, rail, y1 + stencil,
+                                           _sampled_theta(theta, job, n, y0, step,
+                                                          y1 + stencil))
+    y2 = y1
+    if ok_m and ok_c and ok_p:
+        y2 = _parabola_min(y1, stencil, gm, gc, gp)
+    ok, th, x, y, y_r, gap, _R = _point(params, job, wheel, rail, y2,
+                                        _sampled_theta(theta, job, n, y0, step, y2))
+    _patch(params, job, wheel, rail, found, m, ok, y2, th, x, y, y_r, gap)
 
 
 @ti.func
@@ -274,44 +305,59 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
            wheel: ti.types.ndarray(dtype=ti.f64, ndim=2),
            rail: ti.types.ndarray(dtype=ti.f64, ndim=2),
            y_w: ti.types.ndarray(dtype=ti.f64, ndim=2),
+           radius: ti.types.ndarray(dtype=ti.f64, ndim=2),
            theta: ti.types.ndarray(dtype=ti.f64, ndim=2),
            out: ti.types.ndarray(dtype=ti.f64, ndim=3),
            found: ti.types.ndarray(dtype=ti.f64, ndim=3),
-           count: ti.types.ndarray(dtype=ti.i32, ndim=1)):
+           count: ti.types.ndarray(dtype=ti.i32, ndim=2)):
     ti.loop_config(serialize=True)
     for job in range(params.shape[0]):
         n = ti.cast(params[job, 13], ti.i32)
         warm = params[job, 14] != 0.0
-        nw = ti.cast(params[job, 15], ti.i32)
+        given = params[job, 20] != 0.0
+        nw, nr = ti.cast(params[job, 15], ti.i32), ti.cast(params[job, 16], ti.i32)
+        k = _constants(params, job)
         kw, kr = 0, 0
         # θ of the last three slices (t1 the latest) and ``run``, how many of them (at most 3)
         # are consecutive slices with locus points ending at the previous slice; cosθ, sinθ of
         # the latest
         t1, t2, t3, run = 0.0, 0.0, 0.0, 0
         c_last, s_last = 1.0, 0.0
+        deepest, points = _FAR, 0
         for s in range(n):
             yw = y_w[job, s]
             th, ct, st = t1, c_last, s_last
             if warm:  # the polynomial through the run's last points (up to quadratic)
-                if run == 2:
-                    th = 2.0 * t1 - t2
-                elif run >= 3:
-                    th = 3.0 * (t1 - t2) + t3
-                ct, st = rotate(ct, st, th - t1)
+                if run >= 2:  # (else θ = t1: cosθ, sinθ those of the latest)
+                    if run == 2:
+                        th = 2.0 * t1 - t2
+                    else:
+                        th = 3.0 * (t1 - t2) + t3
+                    ct, st = rotate(ct, st, th - t1)
             else:
                 th = theta[job, s]
                 ct, st = ti.cos(th), ti.sin(th)
-            zw, _w1, _w2, on_wheel, kw = _spline(wheel, nw, yw, kw)
+            R = 0.0
+            if given:
+                R = radius[job, s]
+            else:
+                zw, _w1, _w2, on_wheel, kw = _spline(wheel, nw, yw, kw)
+                R = -1.0
+                if on_wheel:
+                    R = k[12] + zw
+                radius[job, s] = R
             ok, x, y, y_r, gap, slope = False, 0.0, 0.0, 0.0, ti.math.nan, ti.math.nan
-            if on_wheel:
-                ok, th, ct, st, x, y, y_r, gap, slope, kr = _slice(
-                    params, job, rail, params[job, 12] + zw, yw, th, ct, st, kr)
+            if R > 0.0:
+                ok, th, ct, st, x, y, y_r, gap, slope, kr = _slice(k, nr, rail, R, yw, th, ct,
+                                                                   st, kr, _SWEPT)
             if ok:
                 t1, t2, t3, run = th, t1, t2, ti.min(run + 1, 3)
                 # one Newton step's rotation leaves |(cos, sin)| within ~1e-16 of 1 (second-order
                 # update); renormalised to first order: no drift over a sweep
                 norm = 1.5 - 0.5 * (ct * ct + st * st)
                 c_last, s_last = ct * norm, st * norm
+                deepest = ti.min(deepest, gap)
+                points += 1
             else:
                 run = 0  # the next slice starts from the last point, unextrapolated
             theta[job, s] = th
@@ -320,9 +366,10 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
             out[job, s, 2] = y
             out[job, s, 3] = y_r
             out[job, s, 4] = slope
-        count[job] = 0
+        m = 0
         if params[job, 17] != 0.0:
-            _search(params, job, wheel, rail, y_w, theta, out, found, count)
+            m = _search(params, job, wheel, rail, y_w, theta, out, found, deepest)
+        count[job, 0], count[job, 1] = m, points
 
 
 # columns of a candidate row (``cand``): wheel slice [m], gap at vertical = 0 [m], contact angle
@@ -528,14 +575,16 @@ _LAUNCH = Relaunch(_locus)
 
 
 def locus(params: np.ndarray, wheel: np.ndarray, rail: np.ndarray, y_w: np.ndarray,
-          theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+          radius: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Contact locus (and with ``search`` the contact points) of every job in one launch
     (module docstring). ``params`` (J, N_PARAMS), ``wheel``/``rail`` packed splines
-    (:func:`pack_spline`), ``y_w`` (J, n_max) [m]; ``theta`` (J, n_max) [rad], C-contiguous
-    float64, is overwritten with the locus angles. Returns (out, found, count)."""
+    (:func:`pack_spline`), ``y_w`` (J, n_max) [m]; ``radius`` (J, n_max) [m] the slices' radii
+    r0 + z_w(y_w), -1 off the wheel profile: read where params column 20 is set, else
+    written; ``theta`` (J, n_max) [rad] is overwritten with the locus angles; all
+    C-contiguous float64. Returns (out, found, count (J, 2): contact points, locus points)."""
     J = params.shape[0]
     out = np.empty(y_w.shape + (N_OUT,))
     found = np.empty((J, MAX_FOUND, len(FOUND)))
-    count = np.empty(J, dtype=np.int32)
-    _LAUNCH(params, wheel, rail, y_w, theta, out, found, count)
+    count = np.empty((J, 2), dtype=np.int32)
+    _LAUNCH(params, wheel, rail, y_w, radius, theta, out, found, count)
     return out, found, count

@@ -373,7 +373,8 @@ def _locus_point(track: Track, pose: Pose, y_w: float, theta: float) -> tuple[fl
 def contact_loci(track: Track, poses: list[Pose], y_w: np.ndarray,
                  theta0: np.ndarray | None = None) -> list[Locus]:
     """:func:`contact_locus` of several left-type wheels in one kernel launch
-    (:mod:`railti.kernels.contact_search`, the same Newton iteration compiled).
+    (:mod:`railti.kernels.contact_search`, the same Newton iteration compiled; its last step
+    accepted below 3e-8 rad instead of 1e-9 rad, which leaves ~1e-14 rad).
 
     y_w: slices (n,) shared by all poses, or one row per pose (len(poses), n) [m]; theta0
     (same shape, optional): starting angles; without them each slice starts from the previous
@@ -383,26 +384,32 @@ def contact_loci(track: Track, poses: list[Pose], y_w: np.ndarray,
 
 
 def _run_locus(track: Track, poses: list[Pose], y_w: np.ndarray,
-               theta0: np.ndarray | None = None, window: float | None = None):
-    """The locus kernel: (loci, found (J, MAX_FOUND, columns), count (J,), its arrays); with
-    a ``window`` it also searches the contact points (y_w then a uniform grid shared by all
-    poses)."""
+               theta0: np.ndarray | None = None, window: float | None = None,
+               radius: "_Radii | None" = None):
+    """The locus kernel: (loci, found (J, MAX_FOUND, columns), count (J, 2): contact points
+    and locus points per wheel, its arrays); with a ``window`` it also searches the contact
+    points (y_w then a uniform grid shared by all poses). ``radius``: the slices' radii
+    cached with y_w (J, n) by :func:`_search_slices`."""
     from railti.kernels import contact_search
 
     J = len(poses)
-    y_w = np.ascontiguousarray(np.broadcast_to(np.asarray(y_w, dtype=float),
-                                               (J, np.shape(y_w)[-1])))
-    theta = np.zeros(y_w.shape) if theta0 is None else \
+    if not (isinstance(y_w, np.ndarray) and y_w.ndim == 2 and y_w.shape[0] == J
+            and y_w.dtype == float and y_w.flags.c_contiguous):  # else one row per pose
+        y_w = np.ascontiguousarray(np.broadcast_to(np.asarray(y_w, dtype=float),
+                                                   (J, np.shape(y_w)[-1])))
+    n = y_w.shape[1]
+    theta = np.empty(y_w.shape) if theta0 is None else \
         np.array(np.broadcast_to(theta0, y_w.shape), dtype=float)
     wheel, rail = _envelope(track.wheel), _envelope(track.rail)
-    params = np.empty((J, contact_search.N_PARAMS))
-    for j, pose in enumerate(poses):
-        params[j, 0:9] = pose.rotation().ravel()
-        params[j, 9:20] = (pose.lateral, track.rail_origin, track.taping_line,
-                           track.nominal_radius, y_w.shape[1], theta0 is None,
-                           wheel.c.shape[1], rail.c.shape[1], window is not None,
-                           0.0 if window is None else window, STENCIL)
-    out, found, count = contact_search.locus(params, wheel.rows, rail.rows, y_w, theta)
+    tail = [track.rail_origin, track.taping_line, track.nominal_radius, n, theta0 is None,
+            wheel.c.shape[1], rail.c.shape[1], window is not None,
+            0.0 if window is None else window, STENCIL,
+            radius is not None and radius.filled]
+    params = np.array([[*pose.rotation().flat, pose.lateral, *tail] for pose in poses])
+    radii = np.empty(y_w.shape) if radius is None else radius.values
+    out, found, count = contact_search.locus(params, wheel.rows, rail.rows, y_w, radii, theta)
+    if radius is not None:
+        radius.filled = True
     loci = [Locus(y_w=y_w[j], gap=out[j, :, 0], x=out[j, :, 1], y=out[j, :, 2],
                   y_r=out[j, :, 3], theta=theta[j], rail_slope=out[j, :, 4]) for j in range(J)]
     return loci, found, count, (params, wheel.rows, rail.rows, y_w, theta, out)
@@ -435,18 +442,19 @@ class ContactSearch:
         from railti.kernels.contact_search import CANDIDATE, FOUND, MAX_FOUND
 
         self.track, self.poses = track, list(poses)
-        loci, found, count, self._arrays = _run_locus(track, self.poses,
-                                                      _search_slices(track, step), window=window)
+        y_w, radius = _search_slices(track, step, len(self.poses))
+        loci, found, count, self._arrays = _run_locus(track, self.poses, y_w, window=window,
+                                                      radius=radius)
         self.candidates: list[list[Patch]] = []
         self._cand = np.zeros((len(self.poses), MAX_FOUND, len(CANDIDATE)))
-        for j, (locus, rows, n) in enumerate(zip(loci, found, count)):
-            _check_above_rail(locus)
+        for j, (locus, (n, points)) in enumerate(zip(loci, count.tolist())):
+            _check_above_rail(locus, points)
             if n > MAX_FOUND:
                 raise SolverError(f"{n} potential contact points within {window * 1e3:g} mm "
                                   f"of the deepest: more than the {MAX_FOUND} the search keeps")
             patches = []
-            for row in rows[:n]:
-                v = dict(zip(FOUND, row.tolist()))
+            for row in found[j, :n].tolist():
+                v = dict(zip(FOUND, row))
                 if not (math.isfinite(v["gap0"]) and v["A"] > 0):
                     continue  # a minimum at the edge of the usable locus (next to a cut face)
                 self._cand[j, len(patches)] = [v[name] for name in CANDIDATE]
@@ -506,14 +514,46 @@ def _updated(patch: Patch, **changes) -> Patch:
     return new
 
 
-def _search_slices(track: Track, step: float) -> np.ndarray:
-    """The wheel slices y_w [m] of a contact search: every ``step`` inside the wheel profile."""
-    lo, hi = track.wheel.y_range
-    return np.arange(lo + step, hi - step, step)
+@dataclass
+class _Radii:
+    """The radii r0 + z_w [m] (J, n) of a cached slice grid (:func:`_search_slices`), written
+    by the locus kernel at its first launch (``filled`` then True), read by the later ones."""
+
+    values: np.ndarray
+    filled: bool = False
 
 
-def _check_above_rail(locus: Locus) -> None:
-    if not np.any(np.isfinite(locus.gap)):
+# per wheel profile: {(step, J, r0): ((J, n) slices, their _Radii)} and {step: (n,) slices}
+_SLICES: "weakref.WeakKeyDictionary[Profile, dict]" = weakref.WeakKeyDictionary()
+
+
+def _search_slices(track: Track, step: float, rows: int = 0):
+    """The wheel slices y_w [m] of a contact search: every ``step`` inside the wheel profile,
+    (n,); with ``rows`` > 0 that grid repeated for ``rows`` wheels (rows, n) with their radii
+    (a :class:`_Radii`), the input of the locus kernel. Cached per wheel profile, step (and
+    rows, nominal radius): the same read-only arrays on every call."""
+    cache = _SLICES.get(track.wheel)
+    if cache is None:
+        cache = _SLICES[track.wheel] = {}
+    y = cache.get(step)
+    if y is None:
+        lo, hi = track.wheel.y_range
+        y = cache[step] = np.arange(lo + step, hi - step, step)
+        y.flags.writeable = False
+    if rows <= 0:
+        return y
+    key = (step, rows, track.nominal_radius)
+    grid = cache.get(key)
+    if grid is None:
+        y_rows = np.ascontiguousarray(np.broadcast_to(y, (rows, y.size)))
+        y_rows.flags.writeable = False
+        grid = cache[key] = (y_rows, _Radii(np.empty(y_rows.shape)))
+    return grid
+
+
+def _check_above_rail(locus: Locus, points: int | None = None) -> None:
+    """InputError unless the locus has a point (``points``: their count, if known)."""
+    if not (np.any(np.isfinite(locus.gap)) if points is None else points > 0):
         raise InputError("no wheel slice lies above the rail: check lateral position and gauge")
 
 
