@@ -90,10 +90,8 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
     wscale = float(np.hypot(W[0], W[1]).max(initial=0.0))
     inner_total, moved, res = 0, 0, np.inf
     calm = 0
-    S = None  # slip of the current tractions, when already known
+    S = W + prob.operator.apply_at(p, index)  # slip of the current tractions
     for outer in range(1, max_outer + 1):
-        if S is None:
-            S = W + prob.operator.apply_at(p, index)
         adh = ~slip
         t = np.stack([-np.sin(theta), np.cos(theta)])
         Ft = t[0] * S[0] + t[1] * S[1]
@@ -119,17 +117,18 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
         inner_total += its
         p = np.where(adh, p + dp, p)
         theta = np.where(slip, theta + dphi / g_safe, theta)
-        p = np.where(slip, g * np.stack([np.cos(theta), np.sin(theta)]), p)
-        # partition update
-        S = W + prob.operator.apply_at(p, index)
+        # partition update: adhesion elements beyond the bound slip, their traction cut to
+        # the bound along its direction; the slip of these tractions (still valid in the
+        # next step: returning elements keep their traction, no second mat-vec) tells which
+        # slip elements (of before this step) slip along their traction and return
         to_slip = adh & (np.hypot(p[0], p[1]) > bound_s)
+        theta = np.where(to_slip, np.arctan2(p[1], p[0]), theta)
+        now = slip | to_slip
+        p = np.where(now, g * np.stack([np.cos(theta), np.sin(theta)]), p)
+        S = W + prob.operator.apply_at(p, index)
         back = slip & ((S[0] * p[0] + S[1] * p[1]) > 0.0)
         moved = int(to_slip.sum() + back.sum())
-        if moved:
-            theta = np.where(to_slip, np.arctan2(p[1], p[0]), theta)
-            slip = (slip & ~back) | to_slip
-            p = np.where(to_slip, g * np.stack([np.cos(theta), np.sin(theta)]), p)
-            S = None  # tractions changed since S was computed
+        slip = now & ~back
     raise SolverError(f"TANG did not converge in {max_outer} active-set iterations "
                       f"({moved} elements changed state in the last one, residual {res:.2e})",
                       residual=res, iterations=max_outer)
