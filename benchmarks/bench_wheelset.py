@@ -52,16 +52,10 @@ POSE = Pose(-0.005, 0.0, -0.0003554, -0.012)
 MOTION = Motion(2.0, 4.3353637)
 
 
-def _numpy_gap_from_rail(params, tables):
-    """The NumPy reference with the kernel's output layout (baseline)."""
-    params = np.asarray(params)
-    P, nx, ny = params.shape[0], int(params[:, 18].max()), int(params[:, 19].max())
-    h, n = np.zeros((P, nx, ny)), np.zeros((P, nx, ny, 3))
-    partner, iters = np.zeros((P, nx, ny, 2)), np.zeros((P, nx, ny), dtype=np.int32)
-    for k, (hk, nk, pk) in enumerate(gap_reference.gap_from_rail(params, tables)):
-        a, b = hk.shape
-        h[k, :a, :b], n[k, :a, :b], partner[k, :a, :b] = hk, nk, pk
-    return h, n, partner, iters
+def _numpy_gap_patches(params, tables, wheel_irregular=None):
+    """The NumPy reference with the outputs of kgap.gap_patches (the baseline)."""
+    return [(h, n, p, np.zeros(h.shape, dtype=np.int32))
+            for h, n, p in gap_reference.gap_from_rail(np.asarray(params), tables)]
 
 
 class _NumpySearch:
@@ -98,13 +92,13 @@ def _numpy_search():
 
 @contextlib.contextmanager
 def _numpy_gap():
-    """gap_grids imports gap_from_rail at call time: swap in the NumPy reference."""
-    kernel_fn = kgap.gap_from_rail
-    kgap.gap_from_rail = _numpy_gap_from_rail
+    """gap_grids looks kgap.gap_patches up at call time: swap in the NumPy reference."""
+    kernel_fn = kgap.gap_patches
+    kgap.gap_patches = _numpy_gap_patches
     try:
         yield
     finally:
-        kgap.gap_from_rail = kernel_fn
+        kgap.gap_patches = kernel_fn
 
 
 def _counts(fn) -> dict:
@@ -115,7 +109,7 @@ def _counts(fn) -> dict:
     patched = [(khertz, "solve", "hertz_fastsim_launches"),
                (wheelset_forces.fastsim, "solve_batch", "fastsim_launches"),
                (norm, "solve_normal", "norm_solves"), (tang, "solve_steady", "tang_solves"),
-               (kgap, "gap_from_rail", "gap_launches")]
+               (kgap, "gap_patches", "gap_launches")]
     originals = [getattr(mod, name) for mod, name, _key in patched]
 
     def counting(original, key):

@@ -7,11 +7,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from railti.errors import SolverError
 from railti.io.profiles import read_simpack
 from railti.kernels import gap as kgap
 from railti.kernels import gap_reference as ref
 from railti.model.materials import ContactMaterial, Material
 from railti.io.profiles import data_path
+from railti.model.patch_gaps import checked_gap
 from railti.model.profiles import Profile
 from railti.model.surfaces import Corrugation, Harmonic, RailSurface, WheelSurface, kernel_tables
 from railti.model.wheel_rail import Pose, Track, combine, kernel_row, search_contacts, solve_vertical
@@ -333,19 +335,19 @@ def test_packed_outputs_equal_the_padded_ones(track, monkeypatch):
             for a, full in zip(arrays, padded):
                 assert a.flags.c_contiguous
                 assert np.array_equal(a, full[k, :nx, :ny])
-    # gap_grids takes the packed outputs; through a replaced gap_from_rail (a benchmark's
-    # NumPy baseline, a call counter) it takes that one's padded outputs: the same grids
+    # gap_grids launches once for all jobs, with parameter rows that are kernel_row's
     pose2, patches = _loaded(track, -0.009, -0.0216)
     # (the last job's pose equals the one before: its row is copied, not rebuilt)
     jobs = [(pose, p)] + [(pose2, q) for q in patches] + [(replace(pose2), patches[0])]
     direct = gap_grids(track, jobs, 2e-4)
     calls = []
+    launch = kgap.gap_patches
 
-    def counted(params, tables):
+    def counted(params, tables, wheel_irregular=None):
         calls.append(params.copy())
-        return kgap.KERNEL_GAP_FROM_RAIL(params, tables)
+        return launch(params, tables, wheel_irregular)
 
-    monkeypatch.setattr(kgap, "gap_from_rail", counted)
+    monkeypatch.setattr(kgap, "gap_patches", counted)
     through = gap_grids(track, jobs, 2e-4)
     assert len(calls) == 1
     # the parameter rows are kernel_row's (the copied one included), bit for bit
@@ -357,3 +359,17 @@ def test_packed_outputs_equal_the_padded_ones(track, monkeypatch):
     for (g, h, n), (g2, h2, n2) in zip(direct, through):
         assert g == g2 and np.array_equal(h, h2) and np.array_equal(n, n2)
         assert h.flags.c_contiguous and n.flags.c_contiguous
+
+
+def test_checked_gap_fills_lone_failures_and_refuses_them_at_the_overlap():
+    # A point without a wheel point along its rail normal (iterations < 0) far from the overlap
+    # is "far apart" (1 m); one next to an overlapping point would drop contact silently, so
+    # it is an error naming the place. Hand-made 3 x 4 grids, the expected values by the rule.
+    h = np.array([[0.1, 0.2, 0.3, 0.4], [0.1, 0.2, 0.3, 0.4], [0.1, -1e-5, 0.3, 0.4]])
+    iters = np.ones((3, 4), dtype=np.int32)
+    iters[0, 3] = -1
+    out = checked_gap(h.copy(), iters, "here")
+    assert out[0, 3] == 1.0 and np.array_equal(np.delete(out.ravel(), 3), np.delete(h.ravel(), 3))
+    iters[1, 1] = -1  # a neighbour of the overlapping point (2, 1)
+    with pytest.raises(SolverError, match="^here: 1 grid points next to the overlap"):
+        checked_gap(h.copy(), iters, "here")

@@ -636,12 +636,6 @@ def gap_from_rail(params, tables):
     return _launch(_FROM_RAIL, params, tables)
 
 
-# gap_from_rail as defined here: railti.model.patch_gaps.gap_grids takes gap_patches while the
-# module's gap_from_rail is this one, and goes through a replacement (a benchmark's NumPy
-# baseline, a call counter) otherwise
-KERNEL_GAP_FROM_RAIL = gap_from_rail
-
-
 def gap_patches(params, tables, wheel_irregular=None):
     """h_r like :func:`gap_from_rail`, in one launch, returned per patch without padding: a
     list of (h (nx, ny), normal (nx, ny, 3), partner (nx, ny, 2), iterations (nx, ny)), each

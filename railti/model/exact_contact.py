@@ -354,7 +354,7 @@ def _plan(p: Patch, previous: list[PatchState], d: float) -> PatchState:
 def _gaps(track: Track, jobs: list[WheelJob], plans, d: float, label: str = "") -> None:
     """Undeformed distance h (nx, ny) [m] of every planned patch in one gap-kernel launch;
     wheel and rail table w are those of job w."""
-    from railti.kernels.gap import gap_from_rail
+    from railti.kernels.gap import gap_patches
 
     if not plans:
         return
@@ -368,9 +368,8 @@ def _gaps(track: Track, jobs: list[WheelJob], plans, d: float, label: str = "") 
                     max(b[3], st.y_r0 + g.ny * g.dy * c)]
     boxes = [tuple(b) + (0.5 * d,) if np.isfinite(b[0]) else (0.0, 1.0, 0.0, 1.0, 0.5 * d) for b in boxes]
     tables = _tables(jobs, boxes)
-    h, _normal, _partner, iters = gap_from_rail(np.stack(rows), tables)
-    for k, (w, p, st) in enumerate(plans):
-        st.gap = checked_gap(h[k], iters[k], st.grid, f"{label}exact contact, wheel {jobs[w].name}, gap kernel")
+    for (w, _p, st), (h, _normal, _partner, iters) in zip(plans, gap_patches(np.stack(rows), tables)):
+        st.gap = checked_gap(h, iters, f"{label}exact contact, wheel {jobs[w].name}, gap kernel")
 
 
 def _tables(jobs: list[WheelJob], boxes) -> tuple:

@@ -1,6 +1,6 @@
 """The gap grids of contact patches (paper §4.2, Eq. 8): per patch a potential contact grid in
 its tangent plane round CONTACT's reference point, and the undeformed distance h_r and the rail
-normals on it from one launch of :func:`railti.kernels.gap.gap_from_rail` for all patches of
+normals on it from one launch of :func:`railti.kernels.gap.gap_patches` for all patches of
 all wheels — the input of NORM/TANG (:mod:`railti.model.wheelset_forces`,
 :mod:`railti.model.exact_contact`) and of the gap maps of ``railti wheelset``."""
 
@@ -65,13 +65,7 @@ def gap_grids(track: Track, jobs, element_size: float,
         tables = kernel_tables([wheel], [rail], [(box[0], box[1], box[2], box[3],
                                                   0.5 * element_size)])
         irregular = None  # read from the tables
-    if kgap.gap_from_rail is not kgap.KERNEL_GAP_FROM_RAIL:
-        # gap_from_rail replaced (a benchmark's NumPy baseline, a call counter): through it,
-        # on its padded outputs
-        h, normal, _partner, iters = kgap.gap_from_rail(params, tables)
-        return [(g, checked_gap(h[k], iters[k], g, f"gap kernel, patch {k}"),
-                 normal[k, :g.nx, :g.ny].copy()) for k, g in enumerate(grids)]
-    return [(g, _checked_in_place(h, iters, f"gap kernel, patch {k}"), normal)
+    return [(g, checked_gap(h, iters, f"gap kernel, patch {k}"), normal)
             for k, (g, (h, normal, _partner, iters))
             in enumerate(zip(grids, kgap.gap_patches(params, tables, irregular)))]
 
@@ -91,20 +85,14 @@ def _ideal_tables(track: Track):
     return tables
 
 
-def checked_gap(h: np.ndarray, iterations: np.ndarray, grid: Grid, where: str) -> np.ndarray:
-    """The gap (nx, ny) [m] of one patch from the gap kernel's padded rows h and iteration
-    counts (negative: no wheel point found along the rail normal). Such points are "far apart"
-    (gap 1 m) when no neighbour overlaps; next to the overlap they would silently drop contact,
-    so there they raise a SolverError whose message starts with ``where``."""
-    return _checked_in_place(h[:grid.nx, :grid.ny].copy(), iterations[:grid.nx, :grid.ny], where)
-
-
-def _checked_in_place(h: np.ndarray, iterations: np.ndarray, where: str) -> np.ndarray:
-    """:func:`checked_gap` on a patch's own (nx, ny) gap ``h``, set in place and returned."""
-    if iterations.min() >= 0:
-        return h
-    failed = iterations < 0
-    if failed.any():
+def checked_gap(h: np.ndarray, iterations: np.ndarray, where: str) -> np.ndarray:
+    """The gap (nx, ny) [m] of one patch, from the gap kernel's h and iteration counts of the
+    patch (negative: no wheel point found along the rail normal), set in place and returned.
+    Such points are "far apart" (gap 1 m) when no neighbour overlaps; next to the overlap they
+    would silently drop contact, so there they raise a SolverError whose message starts with
+    ``where``."""
+    if iterations.min() < 0:
+        failed = iterations < 0
         overlap = np.pad(np.where(failed, 1.0, h) < 0.0, 1)
         near = overlap[:-2, 1:-1] | overlap[2:, 1:-1] | overlap[1:-1, :-2] | overlap[1:-1, 2:]
         if np.any(failed & near):
