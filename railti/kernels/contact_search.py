@@ -231,17 +231,19 @@ def _sampled_theta(theta: ti.template(), job: int, n: int, y0: float, step: floa
 @ti.func
 def _search(params: ti.template(), job: int, wheel: ti.template(), rail: ti.template(),
             y_w: ti.template(), theta: ti.template(), out: ti.template(),
-            found: ti.template(), deepest: float) -> int:
+            found: ti.template(), deepest: float, first: int, last: int) -> int:
     """The potential contact points of job's sampled locus (module docstring), ``deepest``
-    [m] its least gap (_FAR without locus points); returns their count."""
+    [m] its least gap (_FAR without locus points), slices ``first`` to ``last`` those whose
+    gap can lie within the window of it (the sweep's); returns their count."""
     n = ti.cast(params[job, 13], ti.i32)
     y0, step = y_w[job, 0], _grid_step(y_w, job, n)
     stencil = params[job, 19]
     top = deepest + params[job, 18]
     m = 0
-    if n >= 3:
-        g0, g1 = _overlap(out, job, 0, 0.0), _overlap(out, job, 1, 0.0)
-        for k in range(1, n - 1):
+    k0, k1 = ti.max(first, 1), ti.min(last, n - 2)  # interior slices only
+    if k0 <= k1:
+        g0, g1 = _overlap(out, job, k0 - 1, 0.0), _overlap(out, job, k0, 0.0)
+        for k in range(k0, k1 + 1):
             g2 = _overlap(out, job, k + 1, 0.0)
             if g1 < _HUGE and g1 <= g0 and g1 < g2 and g1 <= top:
                 if m < MAX_FOUND:
@@ -323,7 +325,11 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
         # the latest
         t1, t2, t3, run = 0.0, 0.0, 0.0, 0
         c_last, s_last = 1.0, 0.0
-        deepest, points = _FAR, 0
+        # the least gap so far, the count of locus points, the first and last slice with a gap
+        # within the window of the least so far (a slice within the window of the final least
+        # gap is one of them: that least is no greater, and rounding is monotone)
+        deepest, points, first, last = _FAR, 0, n, -1
+        window = params[job, 18]
         for s in range(n):
             yw = y_w[job, s]
             th, ct, st = t1, c_last, s_last
@@ -358,6 +364,8 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                 c_last, s_last = ct * norm, st * norm
                 deepest = ti.min(deepest, gap)
                 points += 1
+                if gap <= deepest + window:
+                    first, last = ti.min(first, s), s
             else:
                 run = 0  # the next slice starts from the last point, unextrapolated
             theta[job, s] = th
@@ -368,7 +376,8 @@ def _locus(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
             out[job, s, 4] = slope
         m = 0
         if params[job, 17] != 0.0:
-            m = _search(params, job, wheel, rail, y_w, theta, out, found, deepest)
+            m = _search(params, job, wheel, rail, y_w, theta, out, found, deepest, first,
+                        last)
         count[job, 0], count[job, 1] = m, points
 
 

@@ -439,7 +439,7 @@ class ContactSearch:
 
     def __init__(self, track: Track, poses: list[Pose], step: float = 5.0e-5,
                  window: float = 1.0e-3):
-        from railti.kernels.contact_search import CANDIDATE, FOUND, MAX_FOUND
+        from railti.kernels.contact_search import CANDIDATE, MAX_FOUND
 
         self.track, self.poses = track, list(poses)
         y_w, radius = _search_slices(track, step, len(self.poses))
@@ -454,15 +454,14 @@ class ContactSearch:
                                   f"of the deepest: more than the {MAX_FOUND} the search keeps")
             patches = []
             for row in found[j, :n].tolist():
-                v = dict(zip(FOUND, row))
-                if not (math.isfinite(v["gap0"]) and v["A"] > 0):
+                # the columns FOUND, in their order (as the kernel writes them)
+                y_wheel, y_rail, x, y, z, angle, rolling, A, B, gap0, theta = row
+                if not (math.isfinite(gap0) and A > 0):
                     continue  # a minimum at the edge of the usable locus (next to a cut face)
-                self._cand[j, len(patches)] = [v[name] for name in CANDIDATE]
-                patches.append(Patch(y_wheel=v["y_wheel"], y_rail=v["y_rail"],
-                                     point=np.array([v["x"], v["y"], v["z"]]),
-                                     contact_angle=v["contact_angle"],
-                                     rolling_radius=v["rolling_radius"], A=v["A"], B=v["B"],
-                                     gap0=v["gap0"], theta=v["theta"], locus=locus))
+                self._cand[j, len(patches)] = (y_wheel, gap0, angle)  # columns CANDIDATE
+                patches.append(Patch(y_wheel=y_wheel, y_rail=y_rail, point=np.array([x, y, z]),
+                                     contact_angle=angle, rolling_radius=rolling, A=A, B=B,
+                                     gap0=gap0, theta=theta, locus=locus))
             self.candidates.append(patches)
 
     def patches(self, verticals: list[float], motions: list[Motion],
