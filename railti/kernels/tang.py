@@ -1,4 +1,5 @@
-"""Element-wise parts of TANG that run along strips (x lines), as Taichi kernels.
+"""The numerical parts of TANG's Newton steps: strip sums (Taichi kernels) and the FFT
+operators of the block-Toeplitz influence matrix.
 
 :func:`strip_sum_from_leading_edge` inverts the backward difference (D p)_i = p_i − p_{i+1}
 along x inside the runs of a mask: p_i = Σ_{k ≥ i, same run} q_k. It is the transport part of
@@ -6,7 +7,15 @@ the steady-rolling preconditioner (the analogue of FASTSIM's strip integration);
 each strip is serial. Several fields (e.g. p_x and p_y stacked) go in one launch. Strips run
 in parallel only from _PARALLEL_SIZE elements on: below it the thread pool's wake-up costs more
 than the sums (as for FASTSIM), and a serial launch does not wait for a busy second core.
+
+:class:`BlockToeplitz` applies the 2 × 2 tangential influence block on the values of a set of
+elements (the unknowns of a Newton step), :class:`PeriodicBlockInverse` its approximate
+inverse on the periodic grid, and :class:`StripPreconditioner` (one serial kernel) the strip
+part of the Newton steps' preconditioner: the strip sums on the adhesion elements and a
+forward substitution along the strips on the slip elements.
 """
+
+from functools import lru_cache
 
 import numpy as np
 
@@ -95,8 +104,9 @@ class BlockToeplitz:
 
     Zero-padded FFTs split by axis: the forward transform along y runs on the nx rows that
     hold data only and the inverse along y on the nx rows that are kept (a quarter less work
-    than 2-D transforms of the padded grid), in buffers kept between calls (one caller at a
-    time, as all kernels). :meth:`apply_at` works on values at buffer positions from
+    than 2-D transforms of the padded grid), one thread (two gained 7–25 % at 256² and lost
+    at 128² on the busy 2-core machine), in work arrays shared by the operators of one shape (one caller at
+    a time, as all kernels). :meth:`apply_at` works on values at buffer positions from
     :meth:`index` (the unknowns of a Newton step) without building fields.
     """
 
@@ -117,11 +127,8 @@ class BlockToeplitz:
         self._a, self._b, self._c = spectra
         #: self-influence (K_xx, K_yy) of one element [m/Pa]
         self.centre = (float(kxx[nx - 1, ny - 1]), float(kyy[nx - 1, ny - 1]))
-        self._rows = np.zeros((2, nx, my))   # input: data in [:, :, :ny], zero elsewhere
-        self._spec = np.empty((2, mx, my // 2 + 1), dtype=complex)
-        self._prod = np.empty_like(self._spec)
-        self._tmp = np.empty((mx, my // 2 + 1), dtype=complex)
-        self._out = np.empty((2, nx, my))
+        # input rows (data in [:, :, :ny], zero elsewhere), spectra, product, output rows
+        self._rows, self._spec, self._prod, self._tmp, self._out = _toeplitz_scratch(nx, ny, mx, my)
 
     def index(self, cells: np.ndarray) -> np.ndarray:
         """Buffer positions (2, m) of components x and y of the cells with flat indices
@@ -173,11 +180,31 @@ class BlockToeplitz:
             self._out[:] = sfft.irfft(sfft.ifft(prod, axis=1)[:, :nx], n=my, axis=2)
 
 
+@lru_cache(maxsize=8)
+def _toeplitz_scratch(nx: int, ny: int, mx: int, my: int):
+    """Work arrays of the BlockToeplitz operators of one shape (shared: one solve at a time;
+    the cached operators keep only their spectra)."""
+    spec = np.empty((2, mx, my // 2 + 1), dtype=complex)
+    return (np.zeros((2, nx, my)), spec, np.empty_like(spec), np.empty(spec.shape[1:], dtype=complex),
+            np.empty((2, nx, my)))
+
+
+@lru_cache(maxsize=8)
+def _inverse_scratch(nx: int, ny: int):
+    """Work arrays of the PeriodicBlockInverse operators of one shape, their output and its
+    StripPreconditioner (shared as :func:`_toeplitz_scratch`)."""
+    spec = np.empty((2, nx, ny // 2 + 1), dtype=complex)
+    out = np.empty((2, nx, ny))
+    return spec, np.empty_like(spec), np.empty(spec.shape[1:], dtype=complex), out, StripPreconditioner(out)
+
+
 class PeriodicBlockInverse:
     """≈ K⁻¹ for the block K of :class:`BlockToeplitz`: the kernels folded onto the periodic
     (nx, ny) grid, the 2 × 2 spectrum inverted per frequency with ``floor`` × its largest
     diagonal entry added to the diagonal (symmetric positive definite; the inverse of
-    :meth:`FFTConvolution.solve_block`, floor 3e-3 as there). Buffers kept between calls."""
+    :meth:`FFTConvolution.solve_block`, floor 3e-3 as there). Work arrays shared per shape.
+    On TANG's steady Newton steps floors of 1e-3 and 1e-2 took 4 % and 8 % more mat-vecs
+    (7 Hertzian cases); transient steps were split between 3e-3 and 1e-2."""
 
     def __init__(self, kxx: np.ndarray, kxy: np.ndarray, kyy: np.ndarray, shape: tuple[int, int],
                  floor: float = 3e-3):
@@ -198,12 +225,9 @@ class PeriodicBlockInverse:
         a, c = a + eps, c + eps
         det = np.maximum(a * c - b * b, eps * eps)
         self._ia, self._ib, self._ic = c / det, -b / det, a / det
-        self._spec = np.empty((2, nx, ny // 2 + 1), dtype=complex)
-        self._prod = np.empty_like(self._spec)
-        self._tmp = np.empty((nx, ny // 2 + 1), dtype=complex)
-        self._out = self.out = np.empty((2, nx, ny))
-        #: the Newton steps' strip preconditioner on :attr:`out`
-        self.strips = StripPreconditioner(self.out)
+        self._spec, self._prod, self._tmp, self.out, self.strips = _inverse_scratch(nx, ny)
+        self._out = self.out
+        # (self.strips: the Newton steps' StripPreconditioner on self.out)
 
     def solve(self, r: np.ndarray) -> np.ndarray:
         """z ≈ K⁻¹ r on stacked fields (2, nx, ny) [m → Pa]; returns the kept output buffer

@@ -22,8 +22,10 @@ Solver: an active-set Newton method in the spirit of Kalker's TANG and of Zhao, 
 Oosterlee (2015). Unknowns are the tractions of the adhesion elements and the traction angles
 of the slip elements; each Newton step is one GMRES solve on FFT mat-vecs, preconditioned by
 the inverse FFT spectrum of A (and, for steady rolling, the strip sum that inverts the
-difference along x, FASTSIM's idea); between steps elements whose traction exceeds the bound
-move to slip and slip elements whose slip runs along their traction return to adhesion.
+difference along x, FASTSIM's idea, and on the slip elements a forward substitution along
+the strips with the leading neighbour's influence); between steps elements whose traction
+exceeds the bound move to slip and slip elements whose slip runs along their traction return
+to adhesion (:mod:`railti.model.contact.tang_solver`).
 Johnson's approximation: tangential tractions do not feed back into the normal problem.
 
 Sign convention (DESIGN.md §3): tractions and forces are those of the rail on the wheel; a
