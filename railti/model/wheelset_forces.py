@@ -8,7 +8,9 @@ on the wheel in the track frame.
 With a prescribed vertical force the vertical position of each wheel is found for its own
 load with the roll angle as given (as CONTACT does for the Manchester benchmark): the
 vertical force of the patches, Σ (N cosγ + F_s sinγ), equals the load, iterated with the
-tangential forces.
+tangential forces. With Hertz + FASTSIM that whole iteration runs in one launch for all wheels
+(:mod:`railti.model.hertz_fastsim`); the Python form here is its reference and the exact
+solvers' iteration.
 
 Contact points (:func:`railti.model.wheel_rail.reference_point`): both the exact and the
 Hertz path work on CONTACT's reference point and contact angle (squared-overlap weighted),
