@@ -11,9 +11,9 @@ per wheel of an exact wheelset, solved as a left-type wheel (the right wheel mir
 1. pose: the wheelset's lateral position and height relative to that wheel's own rail
    (design irregularities and flexible-track deflection, ``y − Δy_s``, ``z − Δz_s``, as the
    table does), its roll and its yaw (the table ignores yaw);
-2. contact search and patches of :mod:`railti.model.wheel_rail` (``search_contacts``,
-   ``combine``: two-point contact gives two patches, or one combined grid when they lie
-   closer than ``combine_distance``);
+2. contact search and patches of :mod:`railti.model.wheel_rail` (``ContactSearch``, all
+   wheels in one launch; ``combine``: two-point contact gives two patches, or one combined
+   grid when they lie closer than ``combine_distance``);
 3. undeformed distance on one potential-contact grid per patch (gap kernel, one launch for
    all patches), including the rail corrugation at the patch's track position and the wheel
    out-of-roundness at the wheel's pitch angle (the same providers the table uses). The grid
@@ -71,8 +71,8 @@ from railti.model.materials import ContactMaterial
 from railti.model.surfaces import profile_table, stack_profile_tables, stack_rail_irregularities
 from railti.model.track_contact import RailInputs, StageTimes, TabulatedContact
 from railti.model.vehicle import ContactForces, WheelsetKinematics
-from railti.model.wheel_rail import (Patch, Pose, Track, _slice_points, combine, kernel_row,
-                                     search_contacts)
+from railti.model.wheel_rail import (ContactSearch, Patch, Pose, Track, _slice_points, combine,
+                                     kernel_row)
 from railti.model.patch_gaps import checked_gap
 
 SIDES = ("left", "right")
@@ -288,8 +288,8 @@ def solve_exact_wheels(track: Track, material: ContactMaterial, jobs: list[Wheel
     t0 = time.perf_counter()
     d = settings.element_size
     plans = []  # (job index, patch, state)
-    for w, job in enumerate(jobs):
-        candidates = search_contacts(track, job.pose)
+    search = ContactSearch(track, [job.pose for job in jobs])  # all wheels in one launch
+    for w, (job, candidates) in enumerate(zip(jobs, search.candidates)):
         for p in combine(track, job.pose, candidates, job.pose.vertical, settings.combine_distance):
             plans.append((w, p, _plan(p, job.previous, d)))
     _gaps(track, jobs, plans, d, label)
