@@ -2,16 +2,17 @@
 
 A lean replacement of :func:`scipy.sparse.linalg.gmres` for long vectors and few iterations:
 the Arnoldi basis is a (restart+1) × n array, orthogonalised by classical Gram–Schmidt, once
-more where the norm drops by cancellation (Kahan's "twice is enough"); the Hessenberg matrix
-is reduced by Givens rotations as it grows, so the residual norm of each iterate is known
-without a least-squares solve, and the small triangular system is solved once per cycle. The
-residual vector of a restart comes from the Arnoldi relation J Z y = V H y (no mat-vec).
+more where the norm drops by cancellation (Kahan's "twice is enough", see
+:data:`_REORTHOGONALISE`); the Hessenberg matrix is reduced by Givens rotations as it grows,
+so the residual norm of each iterate is known without a least-squares solve, and the small
+triangular system is solved once per cycle. The residual vector of a restart comes from the
+Arnoldi relation J Z y = V H y (no mat-vec).
 
-The inner products and basis updates use ``numpy.einsum``, not BLAS: OpenBLAS splits dot
-products from 10 000 entries and matrix–vector products from ~9 000 over its threads, and
-on this shared 2-core machine a busy second core made each such call wait ~8 ms (a 128²
-TANG solve took 3 s instead of 0.5 s); einsum's single-threaded loops cost ~1 µs per 5 000
-entries.
+The inner products and basis updates over the long vectors use ``numpy.einsum``, not BLAS:
+OpenBLAS splits dot products from 10 000 entries and matrix–vector products from ~9 000 over
+its threads, and on this shared 2-core machine a busy second core made each such call wait
+~8 ms (a 128² TANG solve took 3 s instead of 0.5 s); einsum's single-threaded loops take
+about twice BLAS's single-thread time (~3 µs per dot product of 5 000 entries).
 """
 
 from __future__ import annotations
@@ -20,6 +21,13 @@ import math
 
 import numpy as np
 from scipy.linalg import solve_triangular
+
+
+# Gram–Schmidt once more where the norm dropped below this share (Kahan–Parlett's criterion
+# with κ = 10): with DGKS's 0.7 nearly every TANG iteration (98 %) repeated it, as a converging
+# Krylov space leaves little of each new vector; at 0.1 about 3 % do, with the same mat-vec
+# counts over 12 steady, transient and shift cases (as with no repetition at all)
+_REORTHOGONALISE = 0.1
 
 
 def _norm(w: np.ndarray) -> float:
@@ -62,11 +70,11 @@ def gmres(matvec, b: np.ndarray, precond=None, *, rtol: float = 1e-8, restart: i
             w = matvec(Z[k])
             count += 1
             basis = V[:k + 1]
-            before = _norm(w)
             h = np.einsum("ij,j->i", basis, w)
             w -= np.einsum("i,ij->j", h, basis)
             after = _norm(w)
-            if after < 0.7 * before:  # cancellation: orthogonalise once more ("twice is enough")
+            before = math.sqrt(after * after + float(h @ h))  # |w| before (Pythagoras)
+            if after < _REORTHOGONALISE * before:  # cancellation: once more ("twice is enough")
                 h2 = np.einsum("ij,j->i", basis, w)
                 w -= np.einsum("i,ij->j", h2, basis)
                 h += h2
