@@ -283,24 +283,29 @@ def test_operators_are_cached_per_shape_not_position():
         np.testing.assert_array_equal(part.kernels[c], small.kernels[c])
 
 
-@pytest.mark.parametrize("pocketfft", [True, False])
-def test_block_operators_match_fft_convolution(pocketfft, monkeypatch):
+@pytest.mark.parametrize("path", ["pocketfft", "scipy.fft", "kernel product"])
+def test_block_operators_match_fft_convolution(path, monkeypatch):
     # The Newton step's split-axis block convolution and periodic inverse against
     # railti.kernels.convolution.FFTConvolution (apply_block / solve_block, themselves checked
     # against the direct sum in test_halfspace), with and without SciPy's internal pocketfft
-    # binding; same transforms in another order: agreement to rounding (1e-12 of the largest).
+    # binding, and with the spectrum product of the large grids' Taichi kernel (whose NumPy
+    # reference is the NumPy product of the other paths); same transforms in another order:
+    # agreement to rounding (1e-12 of the largest).
     from railti.kernels import tang as ktang
     from railti.kernels.convolution import FFTConvolution
     from railti.model.contact.halfspace import halfspace
 
-    if not pocketfft:
+    if path == "scipy.fft":
         monkeypatch.setattr(ktang, "_pocketfft", None)
+    if path == "kernel product":
+        monkeypatch.setattr(ktang, "_KERNEL_PRODUCT_SIZE", 0)
     grid = Grid(0.0, 0.0, 2e-4, 1.5e-4, 13, 9)
     space = halfspace(grid, STEEL, (1e-4, 0.0))
     names = ("xx", "xy", "yy")
     kernels = [space.kernels[c] for c in names]
     ref = FFTConvolution(dict(zip(names, kernels)), grid.shape)
     op = ktang.BlockToeplitz(*kernels, grid.shape)
+    assert (op._kernel_product is not None) == (path == "kernel product")
     p = np.random.default_rng(3).standard_normal((2,) + grid.shape)
     u = ref.apply_block(names, p)
     scale = np.abs(u).max()
@@ -309,9 +314,15 @@ def test_block_operators_match_fft_convolution(pocketfft, monkeypatch):
     index = op.index(cells)
     masked = np.zeros_like(p)
     masked.reshape(2, -1)[:, cells] = p.reshape(2, -1)[:, cells]
-    np.testing.assert_allclose(op.apply_at(p.reshape(2, -1)[:, cells], index),
-                               ref.apply_block(names, masked).reshape(2, -1)[:, cells],
+    want = ref.apply_block(names, masked).reshape(2, -1)[:, cells]
+    np.testing.assert_allclose(op.apply_at(p.reshape(2, -1)[:, cells], index), want,
                                rtol=0, atol=1e-12 * scale)
+    # a series on one set of positions after clear() (no zeroing per call)
+    op.apply(p)
+    op.clear()
+    for _ in range(2):
+        np.testing.assert_allclose(op.apply_at(p.reshape(2, -1)[:, cells], index, clear=False),
+                                   want, rtol=0, atol=1e-12 * scale)
     assert op.centre == (kernels[0][12, 8], kernels[2][12, 8])
     inv = ktang.PeriodicBlockInverse(*kernels, grid.shape)
     z = ref.solve_block(names, u)

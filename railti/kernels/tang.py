@@ -96,6 +96,37 @@ except ImportError:  # moved in another SciPy
     _pocketfft = None
 
 
+@ti.kernel
+def _block_multiply(spec: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                    a: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                    b: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                    c: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                    out: ti.types.ndarray(dtype=ti.f64, ndim=1)):
+    # out = [[a, b], [b, c]] spec per frequency on complex arrays seen as (re, im) pairs:
+    # spec and out (2, m) complex, a, b, c (m,) complex, all flattened
+    m = a.shape[0] // 2
+    ti.loop_config(serialize=True)
+    for k in range(m):
+        p0r, p0i = spec[2 * k], spec[2 * k + 1]
+        p1r, p1i = spec[2 * m + 2 * k], spec[2 * m + 2 * k + 1]
+        ar, ai, br, bi, cr, ci = a[2 * k], a[2 * k + 1], b[2 * k], b[2 * k + 1], c[2 * k], c[2 * k + 1]
+        out[2 * k] = ar * p0r - ai * p0i + br * p1r - bi * p1i
+        out[2 * k + 1] = ar * p0i + ai * p0r + br * p1i + bi * p1r
+        out[2 * m + 2 * k] = br * p0r - bi * p0i + cr * p1r - ci * p1i
+        out[2 * m + 2 * k + 1] = br * p0i + bi * p0r + cr * p1i + ci * p1r
+
+
+def _floats(z: np.ndarray) -> np.ndarray:
+    """A C-contiguous complex array as a flat float64 view of its (re, im) pairs."""
+    return z.reshape(-1).view(np.float64)
+
+
+# the spectrum product by the kernel above from this many complex entries per field on (the
+# padded grids of 128² and larger): 0.14 against NumPy's 0.22 ms at 256 × 129, 0.56 against
+# 1.2 ms at 512 × 257; NumPy ahead below (25 against 43 µs at 128 × 65)
+_KERNEL_PRODUCT_SIZE = 256 * 129
+
+
 class BlockToeplitz:
     """u = K p for the 2 × 2 block K = [[K_xx, K_xy], [K_xy, K_yy]] of Toeplitz influence
     kernels on an (nx, ny) grid: kernels (2nx−1, 2ny−1) [m/Pa] (offset di = i − k at index
@@ -105,9 +136,11 @@ class BlockToeplitz:
     Zero-padded FFTs split by axis: the forward transform along y runs on the nx rows that
     hold data only and the inverse along y on the nx rows that are kept (a quarter less work
     than 2-D transforms of the padded grid), one thread (two gained 7–25 % at 256² and lost
-    at 128² on the busy 2-core machine), in work arrays shared by the operators of one shape (one caller at
-    a time, as all kernels). :meth:`apply_at` works on values at buffer positions from
-    :meth:`index` (the unknowns of a Newton step) without building fields.
+    at 128² on the busy 2-core machine), in work arrays shared by the operators of one shape
+    (one caller at a time, as all kernels); the product with the kernel spectra is a serial
+    kernel on large grids (:data:`_KERNEL_PRODUCT_SIZE`), NumPy below. :meth:`apply_at` works
+    on values at buffer positions from :meth:`index` (the unknowns of a Newton step) without
+    building fields.
     """
 
     def __init__(self, kxx: np.ndarray, kxy: np.ndarray, kyy: np.ndarray, shape: tuple[int, int]):
@@ -125,10 +158,14 @@ class BlockToeplitz:
             # offset (di, dj) at index (di mod mx, dj mod my): circular = linear after padding
             spectra.append(sfft.rfft2(np.roll(padded, (-(nx - 1), -(ny - 1)), axis=(0, 1))))
         self._a, self._b, self._c = spectra
+        self._kernel_product = None
         #: self-influence (K_xx, K_yy) of one element [m/Pa]
         self.centre = (float(kxx[nx - 1, ny - 1]), float(kyy[nx - 1, ny - 1]))
         # input rows (data in [:, :, :ny], zero elsewhere), spectra, product, output rows
         self._rows, self._spec, self._prod, self._tmp, self._out = _toeplitz_scratch(nx, ny, mx, my)
+        if self._a.size >= _KERNEL_PRODUCT_SIZE:
+            self._kernel_product = BoundLaunch(_block_multiply, _floats(self._spec), _floats(self._a),
+                                               _floats(self._b), _floats(self._c), _floats(self._prod))
 
     def index(self, cells: np.ndarray) -> np.ndarray:
         """Buffer positions (2, m) of components x and y of the cells with flat indices
@@ -144,11 +181,18 @@ class BlockToeplitz:
         self._transform()
         return self._out[:, :, :self.shape[1]].copy()
 
-    def apply_at(self, values: np.ndarray, index: np.ndarray) -> np.ndarray:
+    def clear(self):
+        """Zero the input buffer (before a series of :meth:`apply_at` with ``clear=False``)."""
+        self._rows[:] = 0.0
+
+    def apply_at(self, values: np.ndarray, index: np.ndarray, clear: bool = True) -> np.ndarray:
         """u at the buffer positions ``index`` (any shape, from :meth:`index`) for tractions
-        ``values`` at those positions (same shape) and zero elsewhere."""
+        ``values`` at those positions (same shape) and zero elsewhere. ``clear=False`` skips
+        zeroing the input buffer: for a series of calls on one set of positions after
+        :meth:`clear` (the buffer is shared by the operators of one shape)."""
         rows = self._rows.reshape(-1)
-        rows[:] = 0.0
+        if clear:
+            rows[:] = 0.0
         rows[index] = values
         self._transform()
         return self._out.reshape(-1)[index]
@@ -166,12 +210,15 @@ class BlockToeplitz:
             spec[:, :nx] = sfft.rfft(self._rows, axis=2)
             spec[:, nx:] = 0.0
             spec[:] = sfft.fft(spec, axis=1)
-        np.multiply(self._a, spec[0], out=prod[0])
-        np.multiply(self._b, spec[1], out=tmp)
-        prod[0] += tmp
-        np.multiply(self._b, spec[0], out=prod[1])
-        np.multiply(self._c, spec[1], out=tmp)
-        prod[1] += tmp
+        if self._kernel_product is not None:
+            self._kernel_product()
+        else:
+            np.multiply(self._a, spec[0], out=prod[0])
+            np.multiply(self._b, spec[1], out=tmp)
+            prod[0] += tmp
+            np.multiply(self._b, spec[0], out=prod[1])
+            np.multiply(self._c, spec[1], out=tmp)
+            prod[1] += tmp
         if _pocketfft is not None:
             _pocketfft.c2c(prod, (1,), False, 2, prod, 1)
             _pocketfft.c2r(prod[:, :nx], (2,), my, False, 2, self._out, 1)

@@ -72,6 +72,7 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
     shape = C.shape
     cells = np.flatnonzero(C)
     index = prob.operator.index(cells)  # (2, nc) buffer positions of the contact elements
+    prob.operator.clear()  # all mat-vecs below write these positions only
     W = prob.W.reshape(2, -1)[:, cells]
     g = prob.bound_k.reshape(-1)[cells]
     bound_s = prob.bound_s.reshape(-1)[cells]
@@ -90,7 +91,7 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
     wscale = float(np.hypot(W[0], W[1]).max(initial=0.0))
     inner_total, moved, res = 0, 0, np.inf
     calm = 0
-    S = W + prob.operator.apply_at(p, index)  # slip of the current tractions
+    S = W + prob.operator.apply_at(p, index, clear=False)  # slip of the current tractions
     for outer in range(1, max_outer + 1):
         adh = ~slip
         t = np.stack([-np.sin(theta), np.cos(theta)])
@@ -125,7 +126,7 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
         theta = np.where(to_slip, np.arctan2(p[1], p[0]), theta)
         now = slip | to_slip
         p = np.where(now, g * np.stack([np.cos(theta), np.sin(theta)]), p)
-        S = W + prob.operator.apply_at(p, index)
+        S = W + prob.operator.apply_at(p, index, clear=False)
         back = slip & ((S[0] * p[0] + S[1] * p[1]) > 0.0)
         moved = int(to_slip.sum() + back.sum())
         slip = now & ~back
@@ -169,7 +170,7 @@ def _newton_step(prob: Problem, cells, index, slip, t, kappa, S, Ft, rtol):
         vs = v[2 * na:]
         np.multiply(ts[0], vs, out=values[2 * na:2 * na + ns])
         np.multiply(ts[1], vs, out=values[2 * na + ns:])
-        u = op.apply_at(values, where)
+        u = op.apply_at(values, where, clear=False)  # where: the contact positions
         out = u[:n].copy()
         out[2 * na:] = ts[0] * u[2 * na:2 * na + ns] + ts[1] * u[2 * na + ns:] + ks * vs
         return out
