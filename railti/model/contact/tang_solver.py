@@ -87,24 +87,26 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
         p = prob.precondition(np.where(C, -prob.W, 0.0), C).reshape(2, -1)[:, cells]
         slip = np.hypot(p[0], p[1]) > bound_s
     theta = np.arctan2(p[1], p[0])
-    p = np.where(slip, g * np.stack([np.cos(theta), np.sin(theta)]), p)
+    cos_t, sin_t = np.cos(theta), np.sin(theta)  # of the slip elements' traction angles
+    p = np.where(slip, g * np.stack([cos_t, sin_t]), p)
     wscale = float(np.hypot(W[0], W[1]).max(initial=0.0))
+    g2 = g_safe * g_safe
     inner_total, moved, res = 0, 0, np.inf
     calm = 0
     S = W + prob.operator.apply_at(p, index, clear=False)  # slip of the current tractions
+    sp = S[0] * p[0] + S[1] * p[1]
     for outer in range(1, max_outer + 1):
         adh = ~slip
-        t = np.stack([-np.sin(theta), np.cos(theta)])
-        Ft = t[0] * S[0] + t[1] * S[1]
+        t = np.stack([-sin_t, cos_t])
+        Ft = cos_t * S[1] - sin_t * S[0]
         Snorm = np.hypot(S[0], S[1])
         scale = max(wscale, float(Snorm.max(initial=0.0))) or 1.0
-        res = max(float(Snorm[adh].max(initial=0.0)),
-                  float(np.abs(Ft[slip]).max(initial=0.0))) / scale
+        res = float(np.where(slip, np.abs(Ft), Snorm).max(initial=0.0)) / scale
         if outer > 1 and moved == 0 and res <= tol:
             return _fields(prob, cells, p, slip, S, outer - 1, inner_total, res)
         # |S·p|/g²: equal to −S·p/g² at the solution; the absolute value keeps the step well
         # posed for slip elements whose slip still runs along their traction
-        kappa = np.abs(S[0] * p[0] + S[1] * p[1]) / (g_safe * g_safe)
+        kappa = np.abs(sp) / g2
         if outer == 1 or moved:
             rtol, calm = _RTOL_MOVING, 0
         else:
@@ -125,10 +127,12 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
         to_slip = adh & (np.hypot(p[0], p[1]) > bound_s)
         theta = np.where(to_slip, np.arctan2(p[1], p[0]), theta)
         now = slip | to_slip
-        p = np.where(now, g * np.stack([np.cos(theta), np.sin(theta)]), p)
+        cos_t, sin_t = np.cos(theta), np.sin(theta)
+        p = np.where(now, g * np.stack([cos_t, sin_t]), p)
         S = W + prob.operator.apply_at(p, index, clear=False)
-        back = slip & ((S[0] * p[0] + S[1] * p[1]) > 0.0)
-        moved = int(to_slip.sum() + back.sum())
+        sp = S[0] * p[0] + S[1] * p[1]
+        back = slip & (sp > 0.0)
+        moved = int(np.count_nonzero(to_slip)) + int(np.count_nonzero(back))
         slip = now & ~back
     raise SolverError(f"TANG did not converge in {max_outer} active-set iterations "
                       f"({moved} elements changed state in the last one, residual {res:.2e})",
