@@ -207,8 +207,10 @@ def test_cached_radii_give_the_same_search(track):
     for a, b in zip(first.candidates, again.candidates):
         assert [(p.y_wheel, p.gap0, p.theta) for p in a] == [(p.y_wheel, p.gap0, p.theta)
                                                               for p in b]
+    # column 20 of the kernel's parameters: 1 where the launch read the grid's radii
+    assert np.all(first._arrays[0][:, 20] == 0) and np.all(again._arrays[0][:, 20] == 1)
     plain = wr.contact_loci(track, [pose], np.array(wr._search_slices(track, step)))[0]
-    cached = first.candidates[0][0].locus
+    cached = again.candidates[0][0].locus
     np.testing.assert_array_equal(plain.gap, cached.gap)
     np.testing.assert_array_equal(plain.theta, cached.theta)
 

@@ -51,11 +51,12 @@ def _same(compiled, reference):
             np.testing.assert_allclose(p.creepage, q.creepage, rtol=1e-9, atol=1e-12)
             assert (p.n_contact, p.n_adhesion) == (q.n_contact, q.n_adhesion)
             assert (p.fs_slope is None) == (q.fs_slope is None)
-            if q.fs_slope is not None:
+            if q.fs_slope is not None:  # a difference quotient over 0.1 % of the load: the
+                # forces' rounding grows by 1e3, and one FASTSIM element may flip state
                 assert p.fs_slope == pytest.approx(q.fs_slope, rel=1e-6, abs=1e-9)
 
 
-# lateral shifts over tread, flange root and two-point contact (the right wheel flanges from
+# 9 lateral shifts × 3 yaw angles over tread, flange root and two-point contact (the right wheel flanges from
 # about -5 mm), with yaw either way; 10 kN (Manchester) and 60 kN on a canted track (the
 # tilted vertical of the cant, the flange carrying a large tangential share)
 POSES = [(lat, yaw) for lat in np.linspace(-0.008, 0.008, 9) for yaw in (-0.02, 0.0, 0.015)]
@@ -90,10 +91,12 @@ def test_errors_name_the_problem(track):
         solve_wheelset(track, MATERIAL, pose, MOTION, HERTZ, vertical_force=-1.0)
     search = ContactSearch(track, [pose, pose.mirrored()])
     motions = [MOTION, MOTION.mirrored()]
-    # a single solve cannot meet the load (the tangential share is only estimated after it)
-    with pytest.raises(SolverError, match="left wheel's vertical force misses 10000 N by"):
-        hertz_fastsim.solve(search, MATERIAL, 0.3, 2e-4, motions, [0.0, 0.0], [0.0, 0.0],
-                            1e4, 1, 1e-12, ["left", "right"])
+    # a wheel without a contact point cannot carry a load
+    lifted = ContactSearch(track, [pose])
+    lifted.candidates = [[]]
+    with pytest.raises(SolverError, match="the left wheel has no contact point"):
+        hertz_fastsim.solve(lifted, MATERIAL, 0.3, 2e-4, [MOTION], [0.0], [0.0], 1e4, 12, 1e-4,
+                            ["left"])
     # gravity tilted 1.45 rad: the right wheel's flange normal points away from it
     with pytest.raises(SolverError, match="from the true vertical cannot carry"):
         hertz_fastsim.solve(search, MATERIAL, 0.3, 2e-4, motions, [0.0, 1.45], [0.0, 0.0],
@@ -110,3 +113,38 @@ def test_non_hertzian_patch_is_refused(track):
     with pytest.raises(InputError, match="is not Hertzian"):
         hertz_fastsim.solve(search, MATERIAL, 0.3, 2e-4, [MOTION], [0.0], [0.0], 1e4, 12, 1e-4,
                             ["left"])
+
+
+def test_compiled_and_python_errors_agree(track):
+    # The same input errors and solver failures, with the same messages, on both paths
+    pose = Pose(-0.007, 0.0, -0.0003554, -0.012)
+    cases = [
+        (dict(vertical_force=2e8), SolverError, "needs more than 20 mm penetration"),
+        (dict(vertical_force=float("inf")), InputError, "vertical_force must be > 0 N"),
+        (dict(vertical_force=1e4, wheels=("left", "left")), InputError, "solved once"),
+        (dict(vertical_force=1e4, motion=Motion(0.0)), InputError, "speed must be > 0"),
+    ]
+    for kwargs, error, message in cases:
+        motion = kwargs.pop("motion", MOTION)
+        for compiled in (True, False):
+            with pytest.raises(error, match=message):
+                solve_wheelset(track, MATERIAL, pose, motion, HERTZ, compiled=compiled,
+                               **kwargs)
+
+
+def test_missed_load_names_every_wheel_and_the_worst_miss(track):
+    # one solve only (the tangential share is estimated after it): both wheels miss the load;
+    # the message names both and the larger miss, as the Python iteration's does
+    pose = Pose(-0.005, 0.0, -0.0003554, -0.012)
+    search = ContactSearch(track, [pose, pose.mirrored()])
+    motions = [MOTION, MOTION.mirrored()]
+    with pytest.raises(SolverError, match="the left/right wheel's vertical force misses") as err:
+        hertz_fastsim.solve(search, MATERIAL, 0.3, 2e-4, motions, [0.0, 0.0], [0.0, 0.0],
+                            1e4, 1, 1e-12, ["left", "right"])
+    single = []
+    for j, name in enumerate(("left", "right")):
+        with pytest.raises(SolverError) as one:
+            hertz_fastsim.solve(ContactSearch(track, [search.poses[j]]), MATERIAL, 0.3, 2e-4,
+                                [motions[j]], [0.0], [0.0], 1e4, 1, 1e-12, [name])
+        single.append(float(str(one.value).split(" by ")[1].split(" N")[0]))
+    assert f"by {max(single):.3g} N" in str(err.value)

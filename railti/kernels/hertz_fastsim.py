@@ -171,13 +171,13 @@ def _patch_forces(patches: ti.template(), unit: ti.template(), forces: ti.templa
                     work[row, C_NX], work[row, C_NY] = nx, ny
                     _fastsim_row(row, work, False, work)
             row = (job * MAX_FOUND + i) * 2
-            cell = (2.0 * a / nx) * (2.0 * b / ny) / (d * d)
+            cell = (2.0 * a / nx) * (2.0 * b / ny)
             forces[job, i, 1], forces[job, i, 2] = a, b
             forces[job, i, 3] = 3.0 * N / (2.0 * ti.math.pi * a * b)
             for k in ti.static(range(3)):
                 forces[job, i, 4 + k] = work[row, C_TOTALS + k]
-            forces[job, i, 7] = work[row, C_TOTALS + 4] * cell
-            forces[job, i, 8] = work[row, C_TOTALS + 5] * cell
+            forces[job, i, 7] = work[row, C_TOTALS + 4] * cell / (d * d)
+            forces[job, i, 8] = work[row, C_TOTALS + 5] * cell / (d * d)
             forces[job, i, 9] = ti.math.nan
             if slopes:
                 forces[job, i, 9] = (work[row + 1, C_TOTALS + 1] - work[row, C_TOTALS + 1]) \
@@ -246,7 +246,7 @@ def _solve(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
         for it in range(solves):
             if status == OK and done == 0:
                 if load > 0.0:
-                    if not load - tangential > 0.0:
+                    if ti.math.isnan(tangential) or not load - tangential > 0.0:
                         status, detail = NO_NORMAL_LOAD, tangential
                     else:
                         status, detail, vertical = _vertical(cand, unit, job, n_cand,

@@ -32,6 +32,9 @@ def solve(search: ContactSearch, material: ContactMaterial, mu: float, element_s
     from railti.kernels import hertz_fastsim as k
 
     J = len(search.poses)
+    if load is not None and not all(search.candidates):
+        raise SolverError(f"the {names[search.candidates.index([])]} wheel has no contact point: "
+                          "the load cannot be carried (wheel off the rail head?)")
     unit = np.zeros((J, k.MAX_FOUND, len(k.UNIT)))
     hertzian = []  # (wheel, candidate, patch) of the Hertzian candidates
     for j, cands in enumerate(search.candidates):
@@ -51,11 +54,18 @@ def solve(search: ContactSearch, material: ContactMaterial, mu: float, element_s
                     len(search.candidates[j]), *velocity, *omega)
     settings = np.array([mu, element_size, solves, tolerance, _SLOPE_STEP])
     rows, forces, result = k.solve(*search._arrays, search._cand, unit, state, settings)
+    for j in range(J):  # the first wheel's error; a load missed after all solves: all wheels'
+        _raise_for(int(result[j, 2]), result[j, 3], rows[j], search.candidates[j], load)
+    missed = [j for j in range(J) if int(result[j, 2]) == k.NOT_CONVERGED_LOAD]
+    if missed:
+        worst = max(abs(result[j, 5]) for j in missed)
+        raise SolverError(f"vertical load iteration (hertz normal solver): the "
+                          f"{'/'.join(names[j] for j in missed)} wheel's vertical force misses "
+                          f"{load:g} N by {worst:.3g} N after {solves} solves (tolerance "
+                          f"{tolerance * load:.3g} N)")
     out = []
     for j in range(J):
-        vertical, count, status, detail, n_solves, residual = result[j]
-        _raise_for(int(status), detail, rows[j], search.candidates[j], load,
-                   int(n_solves), residual, tolerance, names[j])
+        vertical, count = result[j, :2]
         patches = search.patches_from_rows(j, rows[j, :int(count)])
         for p, f in zip(patches, forces[j]):
             values = dict(zip(k.FORCES, f.tolist()))
@@ -70,14 +80,13 @@ def solve(search: ContactSearch, material: ContactMaterial, mu: float, element_s
 
 
 def _raise_for(status: int, detail: float, rows: np.ndarray, candidates: list[Patch],
-               load: float | None, solves: int, residual: float, tolerance: float,
-               name: str) -> None:
-    """The error of a wheel's status code (kernels.hertz_fastsim), with the messages of the
-    Python iteration."""
+               load: float | None) -> None:
+    """The error of a wheel's status code (kernels.hertz_fastsim; NOT_CONVERGED_LOAD is the
+    caller's), with the messages of the Python iteration."""
     from railti.kernels import hertz_fastsim as k
     from railti.kernels.contact_search import PATCH
 
-    if status == k.OK:
+    if status in (k.OK, k.NOT_CONVERGED_LOAD):
         return
     if status == k.NO_NORMAL_LOAD:
         raise SolverError(f"the tangential forces carry {detail:g} N of the {load:g} N "
@@ -89,10 +98,6 @@ def _raise_for(status: int, detail: float, rows: np.ndarray, candidates: list[Pa
         raise SolverError(f"vertical position for {load:g} N did not converge (Newton)")
     if status == k.TOO_DEEP:
         raise SolverError(f"vertical load {load:g} N needs more than 20 mm penetration")
-    if status == k.NOT_CONVERGED_LOAD:
-        raise SolverError(f"vertical load iteration (hertz normal solver): the {name} wheel's "
-                          f"vertical force misses {load:g} N by {abs(residual):.3g} N after "
-                          f"{solves} solves (tolerance {tolerance * load:.3g} N)")
     row = dict(zip(PATCH, rows[int(detail)].tolist()))  # the patch the status names
     if status == k.NO_LOCUS:
         raise SolverError(f"no contact locus point at the reference slice y_w = "

@@ -137,6 +137,12 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
     for side in wheels:
         if side not in ("left", "right"):
             raise InputError(f"wheel side must be 'left' or 'right', got {side!r}")
+    if len(set(wheels)) != len(wheels):
+        raise InputError(f"each wheel is solved once: got {wheels!r}")
+    if not (math.isfinite(motion.speed) and motion.speed > 0):
+        raise InputError(f"speed must be > 0 m/s, got {motion.speed!r}")
+    if vertical_force is not None and not (math.isfinite(vertical_force) and vertical_force > 0):
+        raise InputError(f"vertical_force must be > 0 N, got {vertical_force!r}")
     if not (math.isfinite(cant) and abs(cant) <= MAX_CANT):
         raise InputError(f"cant angle must lie within ±{MAX_CANT} rad, got {cant!r}")
     state = {}
@@ -154,8 +160,6 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
                            vertical=pose_m.vertical, tangential_vertical=0.0, patches=[],
                            tilt=cant if side == "left" else -cant)
     if settings.normal == "hertz" and compiled:
-        if vertical_force is not None and not vertical_force > 0:
-            raise InputError(f"vertical_force must be > 0 N, got {vertical_force!r}")
         solved = hertz_fastsim.solve(
             search, material, settings.mu, settings.element_size,
             [state[side]["motion"] for side in wheels], [state[side]["tilt"] for side in wheels],
