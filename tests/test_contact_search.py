@@ -82,18 +82,16 @@ def test_sweep_finds_every_cold_start_point(track, slices):
             assert np.all(y0 - track.rail_origin > track.rail.y_range[1])
 
 
-def test_search_equals_the_reference_search(track):
-    # Potential contact points of 45 poses (tread, flange root, flange; two-point contacts
-    # among them): the same points as the NumPy search. The second parabolic fit divides
-    # gap differences of ~1e-16 m rounding by a 1 µm stencil's curvature term, so the
-    # location agrees to ~1e-10 m (the search's own accuracy is ~1e-9 m); A, B and the contact
-    # angle follow from the profiles there (B up to 23 1/m at a flange root: 1e-7 relative).
-    two_point = 0
-    for pose in POSES:
+def _same_search(track, poses) -> tuple[int, int]:
+    """Assert that the compiled search finds the NumPy search's points on every pose (both
+    wheels); returns (points, wheels with two or more points)."""
+    found = two_point = 0
+    for pose in poses:
         for side_pose in (pose, pose.mirrored()):
             ref = wr.search_contacts_reference(track, side_pose)
             got = wr.search_contacts(track, side_pose)
             assert len(got) == len(ref)
+            found += len(got)
             two_point += len(got) > 1
             for a, b in zip(got, ref):
                 assert a.y_wheel == pytest.approx(b.y_wheel, abs=1e-9)
@@ -106,6 +104,16 @@ def test_search_equals_the_reference_search(track):
                 assert a.B == pytest.approx(b.B, rel=1e-6)
                 assert a.theta == pytest.approx(b.theta, abs=1e-10)
                 assert a.locus is not None and a.locus.y_w.size > 1000
+    return found, two_point
+
+
+def test_search_equals_the_reference_search(track):
+    # Potential contact points of 45 poses (tread, flange root, flange; two-point contacts
+    # among them): the same points as the NumPy search. The second parabolic fit divides
+    # gap differences of ~1e-16 m rounding by a 1 µm stencil's curvature term, so the
+    # location agrees to ~1e-10 m (the search's own accuracy is ~1e-9 m); A, B and the contact
+    # angle follow from the profiles there (B up to 23 1/m at a flange root: 1e-7 relative).
+    _found, two_point = _same_search(track, POSES)
     assert two_point >= 5  # the sweep covers multi-point contacts
 
 
@@ -176,22 +184,7 @@ def test_search_equals_the_reference_search_at_extreme_poses(track):
     # As test_search_equals_the_reference_search (its tolerances and their reasons), on poses
     # beyond the Manchester cases: the sweep's accepted steps and the cached radii must not
     # move any point, whatever the contact.
-    found = 0
-    for pose in EXTREME:
-        for side_pose in (pose, pose.mirrored()):
-            ref = wr.search_contacts_reference(track, side_pose)
-            got = wr.search_contacts(track, side_pose)
-            assert len(got) == len(ref)
-            found += len(got)
-            for a, b in zip(got, ref):
-                assert a.y_wheel == pytest.approx(b.y_wheel, abs=1e-9)
-                assert a.y_rail == pytest.approx(b.y_rail, abs=1e-9)
-                np.testing.assert_allclose(a.point, b.point, rtol=0, atol=1e-9)
-                assert a.gap0 == pytest.approx(b.gap0, abs=1e-14)
-                assert a.contact_angle == pytest.approx(b.contact_angle, abs=1e-8)
-                assert a.A == pytest.approx(b.A, rel=1e-8)
-                assert a.B == pytest.approx(b.B, rel=1e-6)
-                assert a.theta == pytest.approx(b.theta, abs=1e-10)
+    found, _two_point = _same_search(track, EXTREME)
     assert found >= len(EXTREME) * 2
 
 
