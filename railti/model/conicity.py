@@ -27,7 +27,7 @@ import numpy as np
 from scipy import integrate, optimize
 
 from railti.errors import InputError, SolverError
-from railti.model.wheel_rail import Pose, Track, search_contacts
+from railti.model.wheel_rail import ContactSearch, Pose, Track
 
 _ROLL_BRACKET = 0.05  # rad
 
@@ -49,16 +49,17 @@ class GeometryTable:
     e0: float
 
 
-def _first_contact(track: Track, pose: Pose):
-    # 0.2 mm sampling finds the minima; each is refined to ~1e-9 m on a 1 µm stencil
-    patches = search_contacts(track, pose, step=2e-4)
-    return min(patches, key=lambda p: p.gap0)
-
-
 def _touching(track: Track, lateral: float, roll: float):
-    """Deepest contacts of both wheels at vertical = 0: (left patch, right patch)."""
+    """Deepest contacts of both wheels at vertical = 0: (left patch, right patch), both wheels
+    searched in one launch (0.2 mm sampling finds the minima; each is refined to ~1e-9 m on a
+    1 µm stencil)."""
     pose = Pose(lateral, 0.0, roll, 0.0)
-    return _first_contact(track, pose), _first_contact(track, pose.mirrored())
+    found = ContactSearch(track, [pose, pose.mirrored()], step=2e-4).candidates
+    for side, patches in zip(("left", "right"), found):
+        if not patches:
+            raise SolverError(f"the {side} wheel has no contact point at lateral {lateral:g} m, "
+                              f"roll {roll:g} rad")
+    return tuple(min(patches, key=lambda p: p.gap0) for patches in found)
 
 
 def rigid_contact(track: Track, lateral: float, roll_guess: float = 0.0):
