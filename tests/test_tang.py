@@ -352,3 +352,37 @@ def test_newton_preconditioner_kernel_matches_numpy(transport):
     np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-14)
     if not transport:  # without transport: z in adhesion, the diagonal in slip
         np.testing.assert_array_equal(got[2 * na:], rs / d)
+
+
+@pytest.mark.parametrize("case", ["creepage", "spin field", "dissimilar"])
+def test_coarse_grid_start_changes_only_the_path(case, monkeypatch):
+    # A cold steady solve on a window of >= _COARSE_MIN elements each way starts from the
+    # same problem on 2 × 2 elements (copied state). Only the starting point differs, so the
+    # solution is the one of the plain start to the solver's tolerance (1e-8 on the slip:
+    # tractions within 1e-6 of μ p_max, the same adhesion area), in no more fine Newton steps
+    # (here 7 / 7, 6 / 14 and 6 / 8 against the plain start).
+    from railti.model.contact import tang
+
+    material = STEEL
+    if case == "dissimilar":
+        material = ContactMaterial.of(Material.from_G_nu(60e9, 0.2), Material.from_G_nu(82e9, 0.3))
+    hz, normal = _hertz_normal(1.0, 48, material=material)
+    assert min(tang._Window.around(normal.grid, normal.contact).grid.shape) >= tang._COARSE_MIN
+    spin = None
+    if case == "spin field":
+        X, Y = normal.grid.mesh()
+        spin = 2.0 + 300.0 * X  # [1/m], varying along x
+    creep = (3e-4, 1e-4, 0.0)
+
+    def solve():
+        return solve_steady(normal, material, 0.3, creep, spin_field=spin)
+
+    coarse = solve()
+    monkeypatch.setattr(tang, "_COARSE_MIN", 10 ** 9)
+    plain = solve()
+    scale = 0.3 * normal.pmax
+    assert 0 < plain.n_adhesion < normal.n_contact
+    np.testing.assert_array_equal(coarse.adhesion, plain.adhesion)
+    np.testing.assert_allclose(coarse.px, plain.px, atol=1e-6 * scale)
+    np.testing.assert_allclose(coarse.py, plain.py, atol=1e-6 * scale)
+    assert coarse.iterations <= plain.iterations

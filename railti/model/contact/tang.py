@@ -186,14 +186,18 @@ class _Window:
         return self.cut(np.stack([previous.px, previous.py])), self.cut(previous.slip)
 
 
-def _solve(normal: NormalSolution, window: _Window, friction, operators, W, initial, tol):
+def _solve(normal: NormalSolution, window: _Window, friction, operators, W, initial, tol,
+           start=None):
     """The active-set solve on the window; operators = (L, inverse, transport, coupling) of
-    :class:`Problem`. Returns (px, py, Sx, Sy, adhesion, outer, inner, residual) on the full
-    grid."""
+    :class:`Problem`; start: (p, slip) on the window to begin from without ``initial``.
+    Returns (px, py, Sx, Sy, adhesion, outer, inner, residual) on the full grid."""
     prob = Problem(window.cut(normal.contact), window.cut(normal.pressure), friction,
                    operators[0], W, *operators[1:])
     shape = normal.grid.shape
-    p, S, adh, outer, inner, res = solve_active_set(prob, window.state(initial, shape), tol)
+    state = window.state(initial, shape)
+    if state is None and start is not None:
+        state = start() if callable(start) else start
+    p, S, adh, outer, inner, res = solve_active_set(prob, state, tol)
     p, S = window.embed(p, shape), window.embed(S, shape)
     return p[0], p[1], S[0], S[1], window.embed(adh, shape), outer, inner, res
 
@@ -265,6 +269,47 @@ def _check_creepage(creepage):
     return values
 
 
+#: a cold steady solve on a window of at least this many elements each way starts from the
+#: solution of the same problem on the grid of 2 × 2 elements (to :data:`_COARSE_TOL`), which
+#: places most of the slip area: the Newton steps of the partition search run where they
+#: are cheap (64² Hertz: 8 → 5 fine steps)
+_COARSE_MIN = 40
+_COARSE_TOL = 1e-3
+
+
+def _coarse_start(grid: Grid, contact, pressure, material, friction, creepage, spin_field, dq):
+    """(p (2, nx, ny), slip (nx, ny)) on ``grid`` (a window, corner in place) from steady
+    rolling on its coarse grid of 2 × 2 elements (pressure averaged over each block, rolling
+    step 2·dq), each coarse element's state copied to its elements; recursive while the
+    coarse grid is large enough."""
+    nx, ny = grid.shape
+    cx, cy = (nx + 1) // 2, (ny + 1) // 2
+
+    def coarse(a):  # block means of the last two axes, zero-padded to even counts
+        pad = np.zeros(a.shape[:-2] + (2 * cx, 2 * cy))
+        pad[..., :nx, :ny] = a
+        return pad.reshape(a.shape[:-2] + (cx, 2, cy, 2)).mean(axis=(-3, -1))
+
+    cgrid = Grid(grid.x0, grid.y0, 2 * grid.dx, 2 * grid.dy, cx, cy)
+    cp = coarse(np.where(contact, pressure, 0.0))
+    ccontact = cp > 0.0
+    cdq = 2.0 * dq
+    operators, from_normal = _steady_operator(cgrid.at_origin(), material, cdq)
+    spin = None if spin_field is None else coarse(spin_field)
+    W = _rigid_slip(cgrid, creepage, spin, cdq) * cdq + from_normal(cp)
+    start = None
+    if min(cx, cy) >= _COARSE_MIN:
+        start = _coarse_start(cgrid, ccontact, cp, material, friction, creepage, spin, cdq)
+    prob = Problem(ccontact, cp, friction, operators[0], W, *operators[1:])
+    p, _S, adh, _outer, _inner, _res = solve_active_set(prob, start, _COARSE_TOL)
+    fine = (slice(0, nx), slice(0, ny))
+    p = np.repeat(np.repeat(p, 2, axis=1), 2, axis=2)[(slice(None),) + fine]
+    slip = np.repeat(np.repeat(ccontact & ~adh, 2, axis=0), 2, axis=1)[fine]
+    # (the coarse slip mask copied: recomputing it from the copied tractions and the fine
+    # bounds took 2–3 fine Newton steps more on Hertzian cases)
+    return np.where(contact, p, 0.0), slip & contact
+
+
 def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage, *,
                  speed: float = 1.0, dq: float | None = None, spin_field=None, initial=None,
                  tol: float = TOL) -> TangentialSolution:
@@ -288,7 +333,14 @@ def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage
     operators, from_normal = _steady_operator(window.grid.at_origin(), material, dq)
     W = window.cut(_rigid_slip(grid, creepage, spin_field, dq)) * dq \
         + from_normal(window.cut(normal.pressure))
-    out = _solve(normal, window, friction, operators, W, initial, tol)
+    start = None
+    if min(window.grid.shape) >= _COARSE_MIN:
+        def start():
+            return _coarse_start(window.grid, window.cut(normal.contact), window.cut(normal.pressure),
+                                 material, friction, creepage,
+                                 None if spin_field is None else window.cut(grid.check_field("spin_field", spin_field)),
+                                 dq)
+    out = _solve(normal, window, friction, operators, W, initial, tol, start)
     return _result(normal, *out, speed=speed, dq=dq, creepage=creepage)
 
 
