@@ -13,7 +13,7 @@ import pytest
 from railti.io.scenario_file import parse_scenario_text
 from railti.model.rigid_body import rotation_zxy
 from railti.model.simulation import Simulation
-from railti.model.track_contact import TabulatedContact
+from railti.model.track_contact import RailInputs, TabulatedContact
 from railti.model.vehicle import WheelsetKinematics
 from railti.model.wheel_rail import Motion, Pose, hertz_stiffness, patch_creepage, search_contacts
 from railti.model.wheelset_forces import ContactSettings, solve_wheelset
@@ -303,14 +303,16 @@ def _reference_wheel(table, material, kin, rails, irregularity, i, c):
             any(on), np.array([p["normal"] for p in rows]))
 
 
-def test_vectorised_evaluation_matches_a_patch_by_patch_reference(setup):
-    # The vectorised TabulatedContact.evaluate (table gather, approach, yaw shift, creepages,
-    # Hertz, per-wheel sums) against _reference_wheel: the same formulas written out per patch
-    # with np.interp on the table and np.cross, on random kinematics of 4 wheelsets (yaw to
-    # 10 mrad, roll, rail offsets and rates, a rail irregularity) that include a wheel with two
-    # loaded patches (3.5 mm, 30 µm sink: the two-point region of S1002 / UIC60) and lifted
-    # wheels. Both sides round differently only (tan γ vs sin/cos, np.cross): 1e-9 relative to
-    # each quantity's scale is far below any modelling effect and far above the rounding.
+@pytest.mark.parametrize("method", ["evaluate", "evaluate_reference"])
+def test_vectorised_evaluation_matches_a_patch_by_patch_reference(setup, method):
+    # TabulatedContact.evaluate (the table kernels: gather, approach, yaw shift, creepages,
+    # Hertz; per-wheel sums) and evaluate_reference (its NumPy formulation) against
+    # _reference_wheel: the same formulas written out per patch with np.interp on the table
+    # and np.cross, on random kinematics of 4 wheelsets (yaw to 10 mrad, roll, rail offsets
+    # and rates, a rail irregularity) that include a wheel with two loaded patches (3.5 mm,
+    # 30 µm sink: the two-point region of S1002 / UIC60) and lifted wheels. Both sides round
+    # differently only (tan γ vs sin/cos, np.cross): 1e-9 relative to each quantity's scale is
+    # far below any modelling effect and far above the rounding.
     from railti.model.track_contact import RailInputs
 
     table, _track, material = setup
@@ -340,7 +342,7 @@ def test_vectorised_evaluation_matches_a_patch_by_patch_reference(setup):
 
     contact = TabulatedContact(table, material, tangential="linear", rails=lambda t, k: rails,
                                rail_irregularity=irregularity)
-    forces = contact.evaluate(kin)
+    forces = getattr(contact, method)(kin)
     two = lifted = 0
     for i in range(nw):
         for c in range(2):
@@ -388,3 +390,136 @@ def test_per_wheel_kernel_equals_numpy_formulation(setup):
     np.testing.assert_array_equal(got.in_contact, ref.in_contact)
     np.testing.assert_array_equal(pick, ref_pick)
     assert not np.all(got.in_contact) and np.any(pick[..., 2] == pk[:, :, 1, 2])   # both branches ran
+
+
+def _random_kinematics(table, rng, shifts, sinks, yaw=0.01, roll=1e-5):
+    """WheelsetKinematics of len(shifts) wheelsets at the table's rigid contact of their
+    shifts [m], lowered by ``sinks`` [m], with random roll offsets up to ``roll`` [rad] (up
+    to 7.5 µm at the wheels), spin angles, yaw up to ``yaw``, angular and lateral velocities
+    and stations."""
+    nw = len(shifts)
+    lat = np.clip(shifts, table.lateral[0], table.lateral[-1])
+    angles = np.column_stack([np.interp(lat, table.lateral, table.roll) + rng.uniform(-roll, roll, nw),
+                              rng.uniform(0.0, 6.0, nw), rng.uniform(-yaw, yaw, nw)])
+    position = np.column_stack([rng.uniform(-1.0, 1.0, nw), shifts,
+                                np.interp(lat, table.lateral, table.vertical) - sinks])
+    rotation = rotation_zxy(angles)
+    omega = (V / 0.46) * rotation[:, :, 1] + rng.uniform(-0.05, 0.05, (nw, 3))
+    velocity_abs = np.column_stack([V + rng.uniform(-0.1, 0.1, nw), rng.uniform(-0.02, 0.02, (nw, 2))])
+    return WheelsetKinematics(time=0.0, speed=V, station=rng.uniform(0.0, 10.0, nw), position=position,
+                              angles=angles, rotation=rotation, velocity=velocity_abs - [V, 0.0, 0.0],
+                              velocity_abs=velocity_abs, omega=omega, frame_omega=np.zeros((nw, 3)),
+                              rolling_radius=np.full(nw, 0.46))
+
+
+_FORCE_FIELDS = ("force", "moment", "point", "normal", "creepage")
+_DETAIL_FIELDS = ("normal", "approach", "a", "b", "p0", "contact_angle", "y_rail", "tangential", "patch_normal",
+                  "patch_approach", "patch_p0", "patch_contact_angle", "patch_point", "patch_creepage",
+                  "patch_tangential")
+_FLAGS = ("in_contact", "inside", "patch_in_contact")
+
+
+def _assert_same_evaluation(contact, kin, rtol, rows=slice(None)):
+    """evaluate (the kernels) against evaluate_reference (NumPy) on the same contact model:
+    every ContactForces and ContactDetail array within ``rtol`` of its largest magnitude, the
+    flags equal. ``rows``: the wheelsets compared. Returns the kernel's ContactDetail."""
+    got = contact.evaluate(kin)
+    got_detail = contact.last
+    ref = contact.evaluate_reference(kin)
+    ref_detail = contact.last
+    for label, a_obj, b_obj, names in (("forces", got, ref, _FORCE_FIELDS),
+                                       ("detail", got_detail, ref_detail, _DETAIL_FIELDS)):
+        for name in names:
+            a, b = getattr(a_obj, name)[rows], getattr(b_obj, name)[rows]
+            np.testing.assert_allclose(a, b, rtol=0.0, atol=rtol * max(np.abs(b).max(), 1e-300),
+                                       err_msg=f"{label}.{name}")
+    np.testing.assert_array_equal(got.in_contact[rows], ref.in_contact[rows])
+    for name in _FLAGS:
+        np.testing.assert_array_equal(getattr(got_detail, name)[rows], getattr(ref_detail, name)[rows], err_msg=name)
+    return got_detail
+
+
+@pytest.mark.parametrize("tangential", ["linear", "fastsim"])
+def test_table_kernels_equal_the_numpy_evaluation(setup, tangential):
+    # evaluate runs the table look-up, approach, creepages and Hertz as Taichi launches
+    # (railti.kernels.contact_table); evaluate_reference is the former NumPy code, the
+    # oracle. 7 wheelsets: the two-point region (3.5 mm, both patches loaded), exactly on a
+    # table node and on its first node (interval k = 0), random shifts, a lifted wheelset,
+    # one wheel beyond each end of the table (left at +12.6 mm, right at −12.7 mm: clamped,
+    # ``inside`` false) with the other wheel inside; random rail offsets and rates, a rail
+    # and a wheel irregularity, yaw to 10 mrad. The kernel evaluates the same formulas in the
+    # same order but may fuse a multiply and an add and computes its own cos/sin: rounding
+    # only, observed ≤ 3e-14 of each quantity's scale (largest for the tangential forces and
+    # the moments); 1e-12 asserted, far below any physical effect.
+    table, _track, material = setup
+    rng = np.random.default_rng(21)
+    node = float(table.lateral[30])
+    shifts = np.array([0.0035, node, table.lateral[0], rng.uniform(-0.008, 0.008), rng.uniform(-0.004, 0.004),
+                       0.0126, -0.0127])
+    sinks = np.array([3.0e-5, 5.0e-5, 4.0e-5, rng.uniform(2e-5, 1e-4), -5.0e-5, 6.0e-5, 6.0e-5])
+    nw = shifts.size
+    rails = RailInputs(dy=rng.uniform(-2e-4, 2e-4, (nw, 2)), dz=rng.uniform(-5e-6, 5e-6, (nw, 2)),
+                       vy=rng.uniform(-0.01, 0.01, (nw, 2)), vz=rng.uniform(-0.01, 0.01, (nw, 2)))
+    rails.dy[:3] = 0.0                       # exactly at the two-point pose and the nodes
+    rails.dy[5] = [0.0, 0.0012]               # left beyond +12 mm, right inside
+    rails.dy[6] = [-0.0012, 0.0]              # left inside, right beyond −12 mm
+    kin = _random_kinematics(table, rng, shifts, sinks)
+    kin.angles[2, 2] = 0.0                    # no yaw: the shift of the contact point vanishes
+
+    def rail_irregularity(x, y_rail, side):
+        return 1e-5 * np.sin(7.0 * x + 300.0 * y_rail) * side
+
+    def wheel_irregularity(alpha, wheelset, side):
+        return 5e-6 * np.cos(3.0 * alpha + wheelset) * side
+
+    contact = TabulatedContact(table, material, tangential=tangential, rails=lambda t, k: rails,
+                               rail_irregularity=rail_irregularity, wheel_irregularity=wheel_irregularity)
+    detail = _assert_same_evaluation(contact, kin, 1e-12)
+    # the cases the test is about occurred
+    assert np.count_nonzero(detail.patch_in_contact[0, 0]) == 2
+    assert not detail.in_contact[4].any() and np.count_nonzero(detail.in_contact) >= 10
+    assert detail.inside[:5].all() and list(detail.inside[5]) == [False, True] and list(detail.inside[6]) == [True, False]
+
+
+def test_table_kernels_without_providers_and_for_another_vehicle(setup):
+    # Ideal rigid rails (no rails provider: zero offsets and rates in the kernel's inputs)
+    # and no surface irregularities (the irregularity term skipped), first on 3 wheelsets,
+    # then the same model on 1 (its buffers rebuilt for the new count), then again with the
+    # providers of the first case removed after use: each against evaluate_reference
+    # (tolerance as in the test above).
+    table, _track, material = setup
+    rng = np.random.default_rng(4)
+    contact = TabulatedContact(table, material, tangential="linear")
+    for shifts, sinks in ((np.array([0.001, -0.0062, 0.0035]), np.array([6e-5, 4e-5, 3e-5])),
+                          (np.array([0.0071]), np.array([5e-5]))):
+        _assert_same_evaluation(contact, _random_kinematics(table, rng, shifts, sinks), 1e-12)
+    rails = RailInputs(dy=np.full((1, 2), 1e-4), dz=np.zeros((1, 2)), vy=np.zeros((1, 2)), vz=np.zeros((1, 2)))
+    contact.rails = lambda t, k: rails
+    contact.rail_irregularity = lambda x, y, side: np.full(x.shape, 1e-5)
+    kin = _random_kinematics(table, rng, np.array([0.002]), np.array([5e-5]))
+    _assert_same_evaluation(contact, kin, 1e-12)
+    contact.rails = contact.rail_irregularity = None
+    _assert_same_evaluation(contact, kin, 1e-12)
+
+
+def test_table_kernels_keep_a_wheelset_with_a_nan_shift_to_itself(setup):
+    # A stage state that is no longer finite (NaN lateral position of wheelset 1): the kernel's
+    # interval search ends inside the table (no read outside it), the wheelset is flagged
+    # outside the table (so the run stops, railti.model.simulation), and the other wheelsets
+    # are unaffected: equal to evaluate_reference of those wheelsets alone (as above).
+    table, _track, material = setup
+    rng = np.random.default_rng(8)
+    contact = TabulatedContact(table, material)
+    kin = _random_kinematics(table, rng, np.array([0.001, 0.002, -0.003]), np.array([5e-5, 5e-5, 5e-5]))
+    kin.position[1, 1] = np.nan
+    forces = contact.evaluate(kin)
+    detail = contact.last
+    assert list(detail.inside[:, 0]) == [True, False, True] and list(detail.inside[:, 1]) == [True, False, True]
+    keep = np.array([0, 2])
+    alone = WheelsetKinematics(**{name: getattr(kin, name)[keep] if isinstance(getattr(kin, name), np.ndarray)
+                                  and getattr(kin, name).ndim else getattr(kin, name)
+                                  for name in kin.__dataclass_fields__})
+    ref = contact.evaluate_reference(alone)
+    for name in _FORCE_FIELDS:
+        np.testing.assert_allclose(getattr(forces, name)[keep], getattr(ref, name), rtol=0.0,
+                                   atol=1e-12 * np.abs(getattr(ref, name)).max(), err_msg=name)

@@ -70,6 +70,13 @@ the right-handed contact frame (e_x, t₂, n), n = (0, −s sin γ, cos γ).
 Tangential methods: ``"fastsim"`` (:func:`railti.model.contact.fastsim.solve_batch`, one
 launch per evaluation) or ``"linear"`` (Kalker's linear theory, Eq. 28–30).
 
+Evaluation (:meth:`TabulatedContact.evaluate`): the table look-up, the approaches, creepages
+and contact points of all patches run as one serial Taichi launch on fixed buffers, Hertz as a
+second (:mod:`railti.kernels.contact_table`; the surface irregularity providers are called
+between the two), then FASTSIM and the per-wheel sums (:mod:`railti.kernels.wheel_sums`,
+reading the same buffers). :meth:`TabulatedContact.evaluate_reference` is the NumPy
+formulation of the same formulas, the tests' oracle (the two agree to rounding).
+
 SI units: m, N, Pa, s, rad. Arrays indexed (wheelset, wheel) with wheel 0 left, 1 right, and
 (wheelset, wheel, patch) for the per-patch arrays.
 """
@@ -419,7 +426,8 @@ class TabulatedContact:
     ``rail_irregularity(x (nw,2,P), y_rail (nw,2,P), side (nw,2,P)) -> N_irr [m]`` (x the track
     distance of the contact, kin.station + the wheelset's x + the patch's lead) and
     ``wheel_irregularity(alpha (nw,2,P), wheelset (nw,2,P), side) -> R_irr [m]`` add surface
-    irregularities (None: ideal); both are elementwise, any array shape. ``mu`` the friction
+    irregularities (None: ideal); both are elementwise, any array shape (:meth:`evaluate`
+    passes views of its fixed buffers: valid during the call only). ``mu`` the friction
     coefficient; ``fastsim_grid`` (nx, ny).
     """
 
@@ -444,13 +452,17 @@ class TabulatedContact:
         self._pending: tuple | None = None
         self._index = None
         self._sums = None       # railti.kernels.wheel_sums.WheelSums, built on first use
+        self._kernel = None     # railti.kernels.contact_table.TableContact, built on first use
+        self._inputs = self._rails_in = self._shift_out = self._surface_in = None   # views of its buffers
 
     @property
     def last(self) -> ContactDetail | None:
         """The :class:`ContactDetail` of the last evaluation (built when first asked for: the
         intermediate Runge–Kutta stages never are)."""
         if self._last is None and self._pending is not None:
-            self._last = self._detail(*self._pending)
+            forces, pick, pk, approach, shift = self._pending
+            lo, hi = self.table._ends
+            self._last = self._detail(forces, pick, pk, approach, (shift >= lo) & (shift <= hi))
         return self._last
 
     @last.setter
@@ -458,7 +470,13 @@ class TabulatedContact:
         self._last, self._pending = value, None
 
     @staticmethod
-    def _detail(forces, pick, pk, normal, approach, in_contact, depth, gamma, inside) -> ContactDetail:
+    def _detail(forces, pick, pk, approach, inside) -> ContactDetail:
+        """The ContactDetail of an evaluation: its forces, the dominant patches' rows ``pick``
+        (nw, 2, 14), the patch rows ``pk`` (nw, 2, P, 14), the capped approaches (nw, 2, P) and
+        ``inside`` (nw, 2) (the shift within the table)."""
+        normal, gamma = pk[..., 13], pk[..., 2]
+        in_contact = approach > 0.0
+        depth = np.maximum(approach, 0.0)
         # equivalent approach 3N / (2 dN/dδ), dN_k/dδ_k = 3N_k / (2δ_k)
         stiff = np.divide(normal, depth, out=np.zeros_like(normal), where=in_contact).sum(axis=-1)
         any_on = forces.in_contact
@@ -473,6 +491,109 @@ class TabulatedContact:
             patch_creepage=pk[..., 4:7], patch_tangential=pk[..., 7:10])
 
     def evaluate(self, kin: WheelsetKinematics) -> ContactForces:
+        """The contact forces of the wheelsets at ``kin`` (see the module docstring).
+
+        The table look-up, approach, creepages and contact points run as one serial Taichi
+        launch, Hertz as a second (:mod:`railti.kernels.contact_table`), the surface
+        irregularity providers (if any) between the two, FASTSIM and the per-wheel sums
+        (:mod:`railti.kernels.wheel_sums`) after, all on fixed buffers; the same formulas as
+        :meth:`evaluate_reference`, which the tests compare it with (equal to rounding)."""
+        t0 = time.perf_counter()
+        V = kin.speed
+        if not V > 0.0:
+            raise InputError(f"contact: the creepages need a running speed > 0 m/s, got {V:g}")
+        pos = kin.position
+        nw = pos.shape[0]
+        if N_PATCHES != 2:          # the per-wheel sums' kernel sums two patch slots per wheel
+            return self.evaluate_reference(kin)
+        g = self._kernel
+        if g is None or g.wheels.shape[0] != nw or self._sums.pk is not g.pk:
+            g = self._build_kernels(nw)
+        pos_in, ang_in, om_in, va_in, station_in, dy_in, dz_in, vy_in, vz_in, head = self._inputs
+        pos_in[...] = pos
+        ang_in[...] = kin.angles
+        om_in[...] = kin.omega
+        va_in[...] = kin.velocity_abs
+        station_in[...] = kin.station
+        surfaces = self.rail_irregularity is not None or self.wheel_irregularity is not None
+        head[0] = V
+        head[1] = 1.0 / V
+        head[2] = 1.0 if surfaces else 0.0
+        if self.rails is not None:
+            rails = self.rails(kin.time, kin)
+            dy_in[...] = rails.dy
+            dz_in[...] = rails.dz
+            vy_in[...] = rails.vy
+            vz_in[...] = rails.vz
+        else:
+            self._rails_in[...] = 0.0
+        g.geometry()
+        if surfaces:
+            x, y_rail, alpha, irr = self._surface_in
+            irr[...] = self._surface_values(x, y_rail, alpha)
+        t1 = time.perf_counter()
+
+        g.normal()
+        t2 = time.perf_counter()
+
+        pk, approach = g.pk, g.approach
+        in_contact = approach > 0.0
+        on = in_contact.reshape(-1).nonzero()[0]
+        if on.size:
+            flat = pk.reshape(-1, 14)
+            rows = flat.take(on, axis=0)
+            flat[on, 7:10] = self._tangential(rows[:, 0], rows[:, 1], rows[:, 13], rows[:, 4:7], V)
+        t3 = time.perf_counter()
+
+        forces, pick = self._per_wheel(pk, approach, in_contact, g.trig)    # reads its buffers in place
+        self._pending = (forces, pick, pk.copy(), approach.copy(), self._shift_out.copy())
+        self._last = None
+        tm = self.times
+        tm.geometry += (t1 - t0) + (time.perf_counter() - t3)
+        tm.normal += t2 - t1
+        tm.tangential += t3 - t2
+        tm.calls += 1
+        return forces
+
+    def _build_kernels(self, nw: int):
+        """The per-wheel sums (:class:`railti.kernels.wheel_sums.WheelSums`) and the table
+        kernels (:class:`railti.kernels.contact_table.TableContact`) for nw wheelsets, the
+        latter writing the sums' input buffers; the table's columns gathered in the kernel's
+        order (the same numbers); ``_inputs`` the views the inputs are written to."""
+        from railti.kernels import contact_table as kt
+        from railti.kernels.wheel_sums import WheelSums
+
+        rows, P, m = self.table._rows, N_PATCHES, len(_COLS)
+        cols = [0, 1] + [2 + p * m + _C[name] for p in range(P) for name in kt.COLUMNS]
+        self._sums = WheelSums(nw)
+        g = kt.TableContact(rows[..., cols], self.table.lateral, nw, pk=self._sums.pk,
+                            approach=self._sums.approach, trig=self._sums.trig)
+        w0 = g.wheels[:, 0]
+        r = kt.W_RAIL
+        self._inputs = (w0[:, 0:3], w0[:, 3:6], w0[:, 6:9], w0[:, 9:12], w0[:, 12],
+                        *(g.wheels[..., r + j] for j in range(4)), g.wheels[0, 0, kt.W_SPEED:kt.W_SURFACES + 1])
+        self._rails_in, self._shift_out = g.wheels[..., r:r + 4], g.wheels[..., kt.W_SHIFT]
+        self._surface_in = tuple(g.patches[k] for k in (kt.P_X, kt.P_YR, kt.P_ALPHA, kt.P_IRR))
+        self._kernel = g
+        return g
+
+    def _surface_values(self, x: np.ndarray, y_rail: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        """N_irr + R_irr [m] (nw, 2, P) from the providers at the contacts' track distances
+        x, rail profile coordinates y_rail and wheel angles alpha (nw, 2, P) (the kernel's)."""
+        shape = x.shape
+        if self._index is None or self._index[0].shape != shape:
+            self._index = (np.broadcast_to(_S3, shape), np.broadcast_to(np.arange(shape[0])[:, None, None], shape))
+        side, wheelset = self._index
+        out = 0.0
+        if self.rail_irregularity is not None:
+            out = self.rail_irregularity(x, y_rail, side)
+        if self.wheel_irregularity is not None:
+            out = out + self.wheel_irregularity(alpha, wheelset, side)
+        return out
+
+    def evaluate_reference(self, kin: WheelsetKinematics) -> ContactForces:
+        """:meth:`evaluate` in NumPy (the per-wheel sums by :meth:`_per_wheel_reference`):
+        the tests' oracle. Updates ``times`` and ``last`` like :meth:`evaluate`."""
         t0 = time.perf_counter()
         V = kin.speed
         if not V > 0.0:
@@ -483,7 +604,7 @@ class TabulatedContact:
         s = _S3
         rails = self.rails(kin.time, kin) if self.rails is not None else RailInputs.zero(nw)
         shift = pos[:, 1:2] - rails.dy                      # each wheel's shift from its rail
-        vals, yc = self.table._interpolate(shift)
+        vals, _ = self.table._interpolate(shift)
         roll_t, z_t = vals[..., 0], vals[..., 1]
         c = vals[..., 2:-1].reshape(nw, 2, P, len(_COLS))
         # per patch: a, b, γ, y_rail, creepage (4:7), tangential (7:10), point (10:13), N (13)
@@ -539,8 +660,8 @@ class TabulatedContact:
             flat[on, 7:10] = self._tangential(rows[:, 0], rows[:, 1], rows[:, 13], rows[:, 4:7], V)
         t3 = time.perf_counter()
 
-        forces, pick = self._per_wheel(pk, approach, in_contact, trig)
-        self._pending = (forces, pick, pk, normal, approach, in_contact, depth, gamma, yc == shift)
+        forces, pick = self._per_wheel_reference(pk, normal, approach, in_contact, trig)
+        self._pending = (forces, pick, pk, approach, shift)
         self._last = None
         tm = self.times
         tm.geometry += (t1 - t0) + (time.perf_counter() - t3)
@@ -565,8 +686,10 @@ class TabulatedContact:
 
     def _per_wheel(self, pk, approach, in_contact, trig) -> tuple[ContactForces, np.ndarray]:
         """:meth:`_per_wheel_reference` in one Taichi launch
-        (:mod:`railti.kernels.wheel_sums`, ≈ 5 µs against ≈ 40 µs; the same formulas, the
-        tests compare the two). The arrays returned are views of one fresh copy per call."""
+        (:mod:`railti.kernels.wheel_sums`, ≈ 3 µs against ≈ 40 µs; the same formulas, the
+        tests compare the two). The arrays returned are views of one fresh copy per call.
+        In :meth:`evaluate` the arrays given are the sums' own input buffers (written by the
+        table kernels), copied onto themselves."""
         nw = pk.shape[0]
         if N_PATCHES != 2:          # the kernel sums two patch slots per wheel
             return self._per_wheel_reference(pk, pk[..., 13], approach, in_contact, trig)
