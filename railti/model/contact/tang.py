@@ -271,10 +271,11 @@ def _check_creepage(creepage):
 
 #: a cold steady solve on a window of at least this many elements each way starts from the
 #: solution of the same problem on the grid of 2 × 2 elements (to :data:`_COARSE_TOL`), which
-#: places most of the slip area: the Newton steps of the partition search run where they
-#: are cheap (64² Hertz: 8 → 5 fine steps)
+#: places most of the slip area: the Newton steps of the partition search run where they are
+#: cheap (Hertz, ξ = 1e-3: 64² 8 → 6 fine steps, 128² 12 → 7; at 48² the coarse solve costs
+#: about what it saves, below it more)
 _COARSE_MIN = 40
-_COARSE_TOL = 1e-3
+_COARSE_TOL = 1e-3  # (1e-2 to 1e-4 gave the same fine steps)
 
 
 def _coarse_start(grid: Grid, contact, pressure, material, friction, creepage, spin_field, dq):
