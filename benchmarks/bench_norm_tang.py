@@ -4,7 +4,9 @@ Grids of 32², 64², 128², 256², 512² elements over ±1.1 × the semi-axes of
 contact (steel, Fn = 100 kN, A = B = 1 /m). Per grid: NORM with the force prescribed and steady
 rolling TANG at ξ = 1e-3, μ = 0.3 (Fx ≈ 0.47 μFn, mid-curve); wall time per solve after a
 warm-up solve (JIT and kernel spectra excluded; their set-up time is listed separately),
-median and minimum of several repeats (the machine is shared), iterations, and the scaling exponent from 64² to 256². Baseline in
+median and minimum of several repeats (the machine is shared), iterations (TANG: Newton steps
+and GMRES mat-vecs on the grid itself, from 40² on after a start on the coarse grid that they
+do not count), and the scaling exponent from 64² to 256². Baseline in
 the same run: a dense NORM (Cholesky + scipy.optimize.nnls on the same LCP) where it fits,
 and the direct O(N²) Taichi sum against the FFT for one influence mat-vec. Last, one vehicle
 time step on a small grid (24² by default): warm-started NORM + one transient TANG step.

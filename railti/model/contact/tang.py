@@ -79,8 +79,9 @@ class TangentialSolution:
     the relative slip velocity S/dq [-]; adhesion, slip: bool masks; fx, fy [N], mz [N m]
     (about the grid origin); frictional_power [W] (≥ 0, dissipated; needs the rolling speed,
     0 for shift problems); n_adhesion, n_slip; iterations: outer active-set iterations;
-    linear_iterations: total inner CG/GMRES iterations; creepage (ξ, η, φ) or shift (wx, wy)
-    as solved for or given; residual: max |S| in adhesion relative to the largest |S|.
+    linear_iterations: total inner GMRES iterations (mat-vecs; both on the solve's own grid:
+    the coarse-grid start of a cold steady solve is not counted); creepage (ξ, η, φ) or shift
+    (wx, wy) as solved for or given; residual: max |S| in adhesion relative to the largest |S|.
     """
 
     grid: Grid
