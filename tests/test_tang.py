@@ -366,11 +366,11 @@ def test_coarse_grid_start_changes_only_the_path(case, monkeypatch):
     material = STEEL
     if case == "dissimilar":
         material = ContactMaterial.of(Material.from_G_nu(60e9, 0.2), Material.from_G_nu(82e9, 0.3))
-    hz, normal = _hertz_normal(1.0, 48, material=material)
+    _hz, normal = _hertz_normal(1.0, 48, material=material)
     assert min(tang._Window.around(normal.grid, normal.contact).grid.shape) >= tang._COARSE_MIN
     spin = None
     if case == "spin field":
-        X, Y = normal.grid.mesh()
+        X, _Y = normal.grid.mesh()
         spin = 2.0 + 300.0 * X  # [1/m], varying along x
     creep = (3e-4, 1e-4, 0.0)
 

@@ -198,8 +198,8 @@ class BlockToeplitz:
         return self._out.reshape(-1)[index]
 
     def _transform(self):
-        nx, ny = self.shape
-        mx, my = self.fshape
+        nx = self.shape[0]
+        my = self.fshape[1]
         spec, prod, tmp = self._spec, self._prod, self._tmp
         if _pocketfft is not None:
             _pocketfft.r2c(self._rows, (2,), True, 0, spec[:, :nx], 1)

@@ -22,7 +22,6 @@ import math
 import numpy as np
 from scipy.linalg.lapack import dtrtrs
 
-
 # Gram–Schmidt once more where the norm dropped below this share (Kahan–Parlett's criterion
 # with κ = 10): with DGKS's 0.7 nearly every TANG iteration (98 %) repeated it, as a converging
 # Krylov space leaves little of each new vector; at 0.1 about 3 % do, with the same mat-vec

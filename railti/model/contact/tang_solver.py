@@ -16,7 +16,11 @@ from __future__ import annotations
 import numpy as np
 
 from railti.errors import SolverError
-from railti.kernels.tang import BlockToeplitz, PeriodicBlockInverse, strip_sum_from_leading_edge
+from railti.kernels.tang import (
+    BlockToeplitz,
+    PeriodicBlockInverse,
+    strip_sum_from_leading_edge,
+)
 from railti.model.contact.krylov import gmres
 
 
