@@ -10,6 +10,7 @@ jumps from the tread to the flange root near 3.78 mm and to the flange near 6.37
 import numpy as np
 import pytest
 
+from railti.errors import SolverError
 from railti.io.scenario_file import parse_scenario_text
 from railti.model.rigid_body import rotation_zxy
 from railti.model.simulation import Simulation
@@ -478,7 +479,8 @@ def test_table_kernels_equal_the_numpy_evaluation(setup, tangential):
     # the cases the test is about occurred
     assert np.count_nonzero(detail.patch_in_contact[0, 0]) == 2
     assert not detail.in_contact[4].any() and np.count_nonzero(detail.in_contact) >= 10
-    assert detail.inside[:5].all() and list(detail.inside[5]) == [False, True] and list(detail.inside[6]) == [True, False]
+    assert detail.inside[:5].all()
+    assert list(detail.inside[5]) == [False, True] and list(detail.inside[6]) == [True, False]
 
 
 def test_table_kernels_without_providers_and_for_another_vehicle(setup):
@@ -523,3 +525,42 @@ def test_table_kernels_keep_a_wheelset_with_a_nan_shift_to_itself(setup):
     for name in _FORCE_FIELDS:
         np.testing.assert_allclose(getattr(forces, name)[keep], getattr(ref, name), rtol=0.0,
                                    atol=1e-12 * np.abs(getattr(ref, name)).max(), err_msg=name)
+
+
+def test_last_detail_is_that_of_the_last_evaluation(setup):
+    # evaluate keeps the detail in its kernel buffers until asked for (the RK stages never
+    # are): after two evaluations it is the second's (against evaluate_reference of that
+    # state, tolerance as above); an evaluation that raises (here its rails provider) leaves
+    # the detail asked for before it, and None when the last one was not asked for.
+    table, _track, material = setup
+    rng = np.random.default_rng(12)
+    kin_a = _random_kinematics(table, rng, np.array([0.001, 0.0035]), np.array([5e-5, 3e-5]))
+    kin_b = _random_kinematics(table, rng, np.array([-0.002, 0.006]), np.array([7e-5, 4e-5]))
+    fail = []
+
+    def rails(t, kin):
+        if fail:
+            raise SolverError("rails provider failed")
+        return RailInputs.zero(kin.position.shape[0])
+
+    contact = TabulatedContact(table, material, tangential="linear", rails=rails)
+    contact.evaluate(kin_a)
+    contact.evaluate(kin_b)
+    got = contact.last
+    contact.evaluate_reference(kin_b)
+    ref = contact.last
+    for name in _DETAIL_FIELDS:
+        np.testing.assert_allclose(getattr(got, name), getattr(ref, name), rtol=0.0,
+                                   atol=1e-12 * max(np.abs(getattr(ref, name)).max(), 1e-300), err_msg=name)
+    contact.evaluate(kin_a)
+    asked = contact.last
+    fail.append(True)
+    with pytest.raises(SolverError):
+        contact.evaluate(kin_b)
+    assert contact.last is asked
+    fail.clear()
+    contact.evaluate(kin_a)
+    fail.append(True)
+    with pytest.raises(SolverError):
+        contact.evaluate(kin_b)
+    assert contact.last is None

@@ -1,8 +1,9 @@
 """Contact-table look-up, normal approach, creepages and Hertz of
 :class:`railti.model.track_contact.TabulatedContact` in two serial launches.
 
-The work of one evaluation is a few hundred flops on 8 wheelsets × 2 wheels × 2 patches; in
-NumPy it was ≈ 60 small calls (≈ 80 µs per evaluation, four evaluations per time step). The
+The work of one evaluation is a few hundred flops (the default coach: 4 wheelsets × 2 wheels ×
+2 patches); in NumPy it was ≈ 60 small calls, ≈ 85 µs per evaluation (four evaluations per
+time step), now ≈ 7 µs for the two launches and their inputs. The
 formulas are those of ``TabulatedContact.evaluate_reference`` term by term, in the same order
 (the tests compare the two; the kernel may fuse a multiply and an add, so they agree to
 rounding, not to the bit):
@@ -87,7 +88,8 @@ def _geometry(table: ti.types.ndarray(dtype=ti.f64, ndim=4), wheels: ti.types.nd
             wheels[i, c, W_SHIFT] = shift
             yc = ti.min(ti.max(shift, first), last)
             # interval k: the first whose upper end is >= yc (np.searchsorted on the upper
-            # ends); a NaN shift ends at k = 0 (never outside the table)
+            # ends). lo <= hi <= m − 1 whatever the comparisons give (fast math: a NaN
+            # shift), so k never leaves the table
             lo, hi = 0, m - 1
             while lo < hi:
                 mid = (lo + hi) // 2

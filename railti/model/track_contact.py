@@ -458,9 +458,13 @@ class TabulatedContact:
     @property
     def last(self) -> ContactDetail | None:
         """The :class:`ContactDetail` of the last evaluation (built when first asked for: the
-        intermediate Runge–Kutta stages never are)."""
+        intermediate Runge–Kutta stages never are; :meth:`evaluate` keeps it in its buffers
+        until the next evaluation starts, so after an evaluation that raised it is None
+        unless it was asked for before)."""
         if self._last is None and self._pending is not None:
             forces, pick, pk, approach, shift = self._pending
+            if pk is None:          # the kernels' buffers, still those of the last evaluation
+                pk, approach, shift = self._kernel.pk.copy(), self._kernel.approach.copy(), self._shift_out.copy()
             lo, hi = self.table._ends
             self._last = self._detail(forces, pick, pk, approach, (shift >= lo) & (shift <= hi))
         return self._last
@@ -506,6 +510,8 @@ class TabulatedContact:
         nw = pos.shape[0]
         if N_PATCHES != 2:          # the per-wheel sums' kernel sums two patch slots per wheel
             return self.evaluate_reference(kin)
+        if self._last is None and self._pending is not None and self._pending[2] is None:
+            self._pending = None    # the buffers are about to change: a detail not asked for is gone
         g = self._kernel
         if g is None or g.wheels.shape[0] != nw or self._sums.pk is not g.pk:
             g = self._build_kernels(nw)
@@ -546,7 +552,7 @@ class TabulatedContact:
         t3 = time.perf_counter()
 
         forces, pick = self._per_wheel(pk, approach, in_contact, g.trig)    # reads its buffers in place
-        self._pending = (forces, pick, pk.copy(), approach.copy(), self._shift_out.copy())
+        self._pending = (forces, pick, None, None, None)     # the detail from the buffers, if asked for
         self._last = None
         tm = self.times
         tm.geometry += (t1 - t0) + (time.perf_counter() - t3)
