@@ -160,3 +160,60 @@ def test_miniprof_wheel_axis_detection(tmp_path, sign):
     d = read_miniprof(f)
     assert d.kind == "wheel"
     np.testing.assert_allclose(d.z * 1e3, s1002_mm(S), atol=1e-9)
+
+
+def _simpack_rail(tmp_path, name, spline_keys="", header="type = 0", points=None):
+    """A small SIMPACK rail file: 6 points of a crowned head (mm), extra spline-block keys."""
+    if points is None:
+        points = [(-3, 0.9), (-2, 0.4), (-1, 0.1), (0, 0.0), (1, 0.1), (2, 0.4)]
+    f = tmp_path / name
+    body = "\n".join(f" {y} {z}" for y, z in points)
+    f.write_text(f"header.begin\n {header}\nheader.end\nspline.begin\n{spline_keys}\n"
+                 f" units.len.f = 1000.\n point.begin\n{body}\n point.end\nspline.end\n")
+    return f
+
+
+@pytest.mark.parametrize("key,value", [("mirror.y", "nan"), ("mirror.z", "inf"),
+                                       ("inversion", "2"), ("mirror.y", "0.5")])
+def test_simpack_flags_must_be_0_or_1(tmp_path, key, value):
+    # The tester's files had mirror.y = nan / header.type = inf (ValueError / OverflowError
+    # tracebacks in int()); a flag other than 0 or 1 is refused naming the key and its value.
+    f = _simpack_rail(tmp_path, "r.prr", f" {key} = {value}")
+    with pytest.raises(InputError, match=rf"r.prr: {key} = '{value}' must be 0 or 1"):
+        read_simpack(f)
+
+
+def test_simpack_header_type_and_numbers_must_be_valid(tmp_path):
+    # header.type = inf (the tester's reproducer) and a NaN shift are named; without the key
+    # the suffix decides the kind, as before.
+    with pytest.raises(InputError, match=r"header.type = 'inf' must be 0 or 1 \(0 = rail"):
+        read_simpack(_simpack_rail(tmp_path, "t.prr", header="type = inf"))
+    with pytest.raises(InputError, match=r"shift.y = 'nan' must be a finite number"):
+        read_simpack(_simpack_rail(tmp_path, "s.prr", " shift.y = nan"))
+    assert read_simpack(_simpack_rail(tmp_path, "n.prw", header="version = 1")).kind == "wheel"
+
+
+def test_profile_points_out_of_order_are_refused(tmp_path):
+    # Two points of the running surface swapped: y turns back on a chord of slope 0.3 (17°),
+    # which the envelope z(y) would silently cut off there; the message names the points.
+    pts = [(-3, 0.9), (-2, 0.4), (0, 0.0), (-1, 0.1), (1, 0.1), (2, 0.4)]
+    with pytest.raises(InputError, match=r"z.prr: y is not monotonic: it turns back between "
+                                         r"points 3 and 4 \(y = 0 mm, -1 mm\)"):
+        read_simpack(_simpack_rail(tmp_path, "z.prr", points=pts))
+    c = tmp_path / "z.csv"
+    c.write_text("y [mm], z [mm]\n" + "\n".join(f"{y},{z}" for y, z in pts))
+    with pytest.raises(InputError, match=r"z.csv: y is not monotonic"):
+        read_csv(c)
+
+
+def test_profile_may_turn_back_on_a_steep_undercut_face(tmp_path):
+    # A rail whose gauge face curves back under the head (chords 63° and 80° from the
+    # horizontal around the turn), and a vertical face (dy = 0): accepted; the whole file is
+    # also accepted in either point order. The shipped profiles (no turns at all) still load.
+    pts = [(-10.5, 14.0), (-11.0, 11.0), (-11.0, 8.0), (-10.0, 6.0), (-6.0, 2.0),
+           (-2.0, 0.3), (0.0, 0.0), (2.0, 0.3), (6.0, 2.0)]
+    d = read_simpack(_simpack_rail(tmp_path, "u.prr", points=pts))
+    assert d.y.size == len(pts)
+    assert read_simpack(_simpack_rail(tmp_path, "v.prr", points=pts[::-1])).y.size == len(pts)
+    for name in ("MBench_S1002_v3.prw", "MBench_UIC60_v3.prr", "uic60_true.prr"):
+        assert read_simpack(data_path(name)).y.size > 300

@@ -71,7 +71,43 @@ def _finish(y: list[float], z: list[float], path: Path, kind: str, meta: dict) -
     if np.any(step <= 0.0):
         k = int(np.argmin(step))
         raise InputError(f"{path}: points {k + 1} and {k + 2} of the profile coincide")
+    _check_monotonic(ya, za, path)
     return ProfileData(y=ya, z=za, kind=kind, source=str(path), meta=meta)
+
+
+# A profile may turn back in y only on a face steeper than this (an undercut gauge face, a
+# flange back): there the curve is parametrised by arc length and the envelope z(y) of
+# railti.model.profiles does not use it (it trims chords steeper than 85°). Where the profile
+# is flatter it is the running surface z(y), and y must be monotonic there.
+TURN_BACK_MIN_ANGLE = math.radians(45.0)
+
+
+def _check_monotonic(y: np.ndarray, z: np.ndarray, path: Path) -> None:
+    """Refuse a profile whose y turns back (changes direction) on a chord flatter than
+    :data:`TURN_BACK_MIN_ANGLE` (45°) from the horizontal: points out of order, a zigzag.
+
+    y, z [m], shape (n,), in file order (either direction). Chords with dy = 0 (vertical
+    faces) carry no direction and are skipped; a turn between two chords both steeper than 45°
+    (an undercut face) is allowed. Raises InputError naming the point numbers (1-based, in the
+    order after the file's processing flags) and their y [mm].
+    """
+    dy, dz = np.diff(y), np.diff(z)
+    moving = np.flatnonzero(dy != 0.0)
+    if moving.size < 2:
+        return
+    sign = np.sign(dy[moving])
+    turns = np.flatnonzero(sign[1:] != sign[:-1])
+    steep = np.arctan2(np.abs(dz), np.abs(dy)) >= TURN_BACK_MIN_ANGLE
+    for t in turns:
+        before, after = moving[t], moving[t + 1]
+        if not (steep[before] and steep[after]):
+            k = after  # the chord from point k to k + 1 (0-based) runs backwards
+            raise InputError(
+                f"{path}: y is not monotonic: it turns back between points {k + 1} and "
+                f"{k + 2} (y = {y[k] * 1e3:.4g} mm, {y[k + 1] * 1e3:.4g} mm) on a part "
+                f"flatter than {math.degrees(TURN_BACK_MIN_ANGLE):.0f}°; the points must "
+                "run in one direction of y (they may turn back only on a steep face such as "
+                "an undercut gauge face or a flange back)")
 
 
 # -- SIMPACK -------------------------------------------------------------------------------
@@ -83,7 +119,9 @@ def read_simpack(path: str | Path) -> ProfileData:
     about x, in angle units), ``bound.y/z.min/max`` (4, only when min < max), ``mirror.y`` /
     ``mirror.z`` (5), ``inversion`` (6, reverses the point order) and the unit factors
     ``units.len.f`` / ``units.ang.f`` (7, user unit per SI unit: 1000 for mm). ``!`` starts
-    a comment, also a whole commented-out point line. ``header.type`` 0 is a rail, 1 a wheel.
+    a comment, also a whole commented-out point line. ``header.type`` 0 is a rail, 1 a wheel
+    (without it the suffix decides). The flags must be 0 or 1 and every number finite;
+    otherwise InputError names the key and its value.
     """
     path = Path(path)
     lines = _text(path)
@@ -126,13 +164,27 @@ def read_simpack(path: str | Path) -> ProfileData:
     if in_points:
         raise InputError(f"{path}: 'point.begin' without 'point.end'")
 
-    def number(key: str, default: float) -> float:
+    def parsed(key: str, default: float) -> float:
         if key not in keys:
             return default
         try:
             return float(keys[key].replace("d", "e").replace("D", "e"))
         except ValueError:
             raise InputError(f"{path}: {key} = {keys[key]!r} is not a number") from None
+
+    def number(key: str, default: float) -> float:
+        value = parsed(key, default)
+        if not math.isfinite(value):
+            raise InputError(f"{path}: {key} = {keys[key]!r} must be a finite number")
+        return value
+
+    def flag(key: str, default: int, allowed: dict[int, str]) -> int:
+        value = parsed(key, default)
+        if value not in allowed:  # also NaN and ±inf
+            meaning = ", ".join(f"{k} = {v}" for k, v in allowed.items())
+            raise InputError(f"{path}: {key} = {keys[key]!r} must be {' or '.join(map(str, allowed))} "
+                             f"({meaning})")
+        return int(value)
 
     len_f = number("units.len.f", 1.0)
     ang_f = number("units.ang.f", 1.0)
@@ -150,13 +202,16 @@ def read_simpack(path: str | Path) -> ProfileData:
         if lo < hi:
             keep = (values >= lo) & (values <= hi)
             ya, za = ya[keep], za[keep]
-    if int(number("mirror.y", 0)) == 1:
+    mirror = {0: "no mirroring", 1: "mirrored"}
+    if flag("mirror.y", 0, mirror) == 1:
         ya = -ya
-    if int(number("mirror.z", 0)) == 1:
+    if flag("mirror.z", 0, mirror) == 1:
         za = -za
-    if int(number("inversion", 0)) == 1:
+    if flag("inversion", 0, {0: "file order", 1: "order reversed"}) == 1:
         ya, za = ya[::-1], za[::-1]
-    kind = {0: "rail", 1: "wheel"}.get(int(number("header.type", -1)), "")
+    kind = ""
+    if "header.type" in keys:
+        kind = ("rail", "wheel")[flag("header.type", 0, {0: "rail profile", 1: "wheel profile"})]
     if not kind:
         kind = "wheel" if path.suffix.lower() == ".prw" else "rail"
     return _finish(list(ya / len_f), list(za / len_f), path, kind, keys)
