@@ -213,10 +213,15 @@ def test_y_over_q_sign_is_the_flange_climbing_sense():
 
 def test_leaving_the_contact_table_stops_the_run_cleanly():
     # a table of ±3 mm and wheelsets started 4 mm to the left: the run stops at step 0 with a
-    # SolverError message naming the wheel, after the observer has seen that step
-    sim = Simulation(parse_scenario_text(scenario_text(
+    # SolverError message naming the wheel, after the observer has seen that step. The
+    # scenario reader refuses such a file (tests/test_input_validation.py), so the offset is
+    # set on the parsed scenario: the simulation's own check is what is tested here.
+    from dataclasses import replace
+
+    scenario = parse_scenario_text(scenario_text(
         flexible=False, contact="lateral_range = 0.003\ntable_step = 5.0e-4",
-        run="distance = 0.3\ntime_step = 1.0e-4\ninitial_lateral = 0.004\ncheck_step = false")))
+        run="distance = 0.3\ntime_step = 1.0e-4\ncheck_step = false"))
+    sim = Simulation(replace(scenario, run=replace(scenario.run, initial_lateral=0.004)))
     seen = []
     summary = sim.run(observer=lambda r: seen.append(r.step))
     assert summary.error is not None and "left the contact-geometry table" in summary.error

@@ -9,7 +9,7 @@ The built-in default is ``railti/data/scenarios/default.toml``, which documents 
                         layout (the contact sees the rails straight within each patch)
     [profiles]          wheel, rail (built-in S1002 / UIC60 or a file), rail_inclination [rad]
     [wheelset]          flange_back_distance, flange_back_position, gauge_height [m]
-    [contact]           normal = "hertz"; tangential = "fastsim" | "linear"; mu;
+    [contact]           normal = "hertz"; tangential = "fastsim" | "linear"; mu (> 0);
                         fastsim_grid = [nx, ny]; lateral_range, table_step [m];
                         material G [Pa], nu; exact_wheelsets = [1, ...] (NORM +
                         transient TANG on these, numbered from the front),
@@ -20,7 +20,8 @@ The built-in default is ``railti/data/scenarios/default.toml``, which documents 
                         amplitude [m], phase [rad]
     [run]               distance [m] or duration [s], time_step [s], start [m] (track
                         distance of the car-body centre at t = 0), initial_lateral [m]
-                        (a lateral offset of every wheelset at t = 0, to excite the motion),
+                        (a lateral offset of every wheelset at t = 0, to excite the motion;
+                        |initial_lateral| < 0.01 and < [contact] lateral_range),
                         check_step (true: stop when the time step is above the limit)
     [output]            every (HDF5 rows every N steps), patch_every (pressure grids),
                         patch_grid = [nx, ny]
@@ -158,6 +159,10 @@ def _contact(t: Table, n_wheelsets: int = 4) -> ContactOptions:
         nu=t.number("nu", d.nu, ge=0.0, lt=0.5, why="Poisson's ratio"),
         **_exact(t, d, n_wheelsets, mu))
     t.done()
+    # after _exact, which names TANG's need for friction when there are exact wheelsets
+    if not mu > 0.0:
+        raise t.error("mu", f"must be > 0, got {mu:g} (friction coefficient; a frictionless "
+                            "wheel-rail contact carries no creep forces: not a case railti run models)")
     if out.table_step > out.lateral_range:
         raise t.error("table_step", "must not exceed lateral_range")
     return out
@@ -277,6 +282,11 @@ def parse_scenario(data: dict, source: str = "<scenario>", base: Path = Path("."
                      initial_lateral=rt.number("initial_lateral", 0.0, gt=-0.01, lt=0.01),
                      check_step=rt.boolean("check_step", True))
     rt.done()
+    if not abs(run.initial_lateral) < contact.lateral_range:
+        raise InputError(f"{source}: [run] initial_lateral = {run.initial_lateral:g} m lies outside "
+                         f"the contact-geometry table, [contact] lateral_range = "
+                         f"{contact.lateral_range:g} m: it must be smaller in magnitude (or "
+                         "lateral_range larger, up to 0.015 m)")
     if start < half_length:
         raise InputError(f"{source}: [run] start: the rear wheelset would lie before the track start "
                          f"(start must be >= {half_length:g} m)")
