@@ -119,3 +119,38 @@ def test_settings_of_other_methods_are_rejected(case, edit, message):
     case.write_text(edit(TRACTCURV))
     res = run("contact", case)
     assert res.returncode == 2 and message in res.stderr, res.stderr
+
+
+def test_huge_modulus_gives_a_solver_error_not_nan_output(case):
+    # E = 1e300 overflows FASTSIM's traction (found by a tester: "fx": NaN with exit 0). A
+    # non-finite result is a solver failure: exit 3, one line naming the quantities.
+    case.write_text(TRACTCURV.replace("[material]", "[material]\nE = 1e300").replace("G = 8.2e10\n", ""))
+    res = run("contact", case, "--json")
+    assert res.returncode == 3, (res.stdout, res.stderr)
+    assert res.stdout == "" and "non-finite result" in res.stderr and "fx" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("make_args,message", [
+    (lambda c: ["--out", str(c)], "would replace the input"),
+    (lambda c: ["--rerun", str(c)], "would replace the input"),
+    (lambda c: ["--out", str(c.parent / "x.h5"), "--rerun", str(c.parent / "x.h5")], "are the same file"),
+    (lambda c: ["--rerun", str(c.parent / "missing" / "x.rrd")], "does not exist"),
+    (lambda c: ["--out", str(c.parent / "missing" / "x.h5")], "does not exist"),
+])
+def test_bad_output_paths_are_refused_before_solving(case, make_args, message):
+    # an output that is the case file (it would be replaced by HDF5/Rerun), two outputs in one
+    # file, or a missing folder: exit 2 before the solve, the case file untouched, nothing written
+    res = run("contact", case, *make_args(case))
+    assert res.returncode == 2 and message in res.stderr, res.stderr
+    assert case.read_text() == TRACTCURV and sorted(p.name for p in case.parent.iterdir()) == ["case.toml"]
+
+
+def test_rerun_without_a_grid_method_is_refused_before_writing_out(case):
+    # --rerun records grids; the linear theory has none. Found by a tester: the error came after
+    # the solve and after --out was written. Now exit 2 and no file written.
+    linear = TRACTCURV.replace('method = "fastsim"', 'method = "linear"')
+    case.write_text(linear.replace("[grid]\nnx = 48\nny = 44\nscale = 1.1\n", ""))
+    res = run("contact", case, "--out", case.parent / "x.h5", "--rerun", case.parent / "x.rrd")
+    assert res.returncode == 2 and "--rerun needs a grid method" in res.stderr, res.stderr
+    assert not (case.parent / "x.h5").exists()

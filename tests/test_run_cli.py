@@ -55,7 +55,7 @@ def test_short_run_writes_hdf5_rerun_and_one_json_object(finished_run, capsys):
     code = main(["run", str(path), "--out", str(h5), "--rerun", str(rrd), "--rerun-every", "50", "--json"])
     captured = capsys.readouterr()
     assert code == 0, captured.err
-    out = json.loads(captured.out)             # exactly one JSON object on stdout
+    out = strict_json(captured.out)            # exactly one JSON object on stdout, no NaN/Infinity
     assert out["steps"] == 200 and out["error"] is None
     assert out["distance_m"] == pytest.approx(0.6)
     assert out["nadal_limit"] == pytest.approx((np.tan(np.radians(70)) - 0.3) / (1 + 0.3 * np.tan(np.radians(70))))
@@ -126,14 +126,20 @@ def test_track_too_short_is_an_input_error(tmp_path, capsys):
     assert "run off the end of the track" in capsys.readouterr().err
 
 
+# Wheelsets started 2.9 mm off centre with a ±3 mm contact table (the scenario reader refuses a
+# start outside the table): the static equilibrium under the coach's load takes the left wheel
+# of wheelset 1 beyond the table at step 0 (measured: "left the contact-geometry table ... ±3.0
+# mm", 0 steps), so the run stops there.
+DERAIL_AT_STEP_0 = SCENARIO.replace(
+    "[run]", "[contact]\nlateral_range = 0.003\ntable_step = 5.0e-4\n[run]\n"
+    "initial_lateral = 0.0029\ncheck_step = false").replace("window = 12.0", "window = 12.0\nenabled = false")
+
+
 def test_derailment_stop_saves_the_steps_so_far(tmp_path, capsys):
-    # wheelsets started 4 mm off centre with a ±3 mm table: the run stops at step 0 with exit
-    # status 3 and a one-line message; the HDF5 file holds that step
+    # the run stops at step 0 with exit status 3 and a one-line message; the HDF5 file holds
+    # that step
     path = tmp_path / "derail.toml"
-    text = SCENARIO.replace("[run]", "[contact]\nlateral_range = 0.003\ntable_step = 5.0e-4\n[run]\n"
-                            "initial_lateral = 0.004\ncheck_step = false")
-    text = text.replace("window = 12.0", "window = 12.0\nenabled = false")
-    path.write_text(text, encoding="utf-8")
+    path.write_text(DERAIL_AT_STEP_0, encoding="utf-8")
     h5 = tmp_path / "derail.h5"
     assert main(["run", str(path), "--out", str(h5), "--json"]) == 3
     captured = capsys.readouterr()
@@ -160,3 +166,57 @@ def test_block_append_writes_what_row_appends_write(tmp_path):
         for name in ("time", "a", "b"):
             np.testing.assert_array_equal(f[name][:], g[name][:])
         assert g.attrs["completed_steps"] == 5
+
+
+def strict_json(text):
+    """json.loads that refuses the NaN / Infinity tokens Python's json accepts by default."""
+    def refuse(token):
+        raise ValueError(f"non-standard JSON token {token}")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_run_stopped_at_step_0_prints_strict_json_with_null_real_time_factor(tmp_path, capsys):
+    # DERAIL_AT_STEP_0 stops at step 0: no time simulated, so the real-time
+    # factor (wall / simulated time) is undefined and must be null, not Infinity
+    path = tmp_path / "derail.toml"
+    path.write_text(DERAIL_AT_STEP_0, encoding="utf-8")
+    assert main(["run", str(path), "--json"]) == 3
+    out = strict_json(capsys.readouterr().out)
+    assert out["steps"] == 0 and out["simulated_time_s"] == 0.0 and out["real_time_factor"] is None
+
+
+def test_summary_without_evaluated_steps_has_null_maxima():
+    # a run that evaluated no step keeps the initial maxima (Y/Q -inf, pressure 0): undefined,
+    # so null in the JSON; a normal summary is passed through unchanged
+    from railti.commands.run import summary_json
+    from railti.model.simulation import RunSummary
+
+    empty = RunSummary(steps=0, simulated_time=0.0, distance=0.0, wall_time=0.1,
+                       max_y_over_q=float("-inf"), max_y_over_q_wheel="", nadal_limit=1.34,
+                       max_pressure=0.0, lift_off=False, lift_off_steps=0, derailment=False)
+    out = summary_json(empty)
+    assert out["real_time_factor"] is None and out["max_y_over_q"] is None
+    assert out["max_y_over_q_wheel"] is None and out["max_pressure_pa"] is None
+    full = RunSummary(steps=10, simulated_time=0.5, distance=15.0, wall_time=2.0, max_y_over_q=0.2,
+                      max_y_over_q_wheel="wheelset_1_left", nadal_limit=1.34, max_pressure=9e8,
+                      lift_off=False, lift_off_steps=0, derailment=False)
+    assert summary_json(full) == full.as_dict() and summary_json(full)["real_time_factor"] == 4.0
+
+
+@pytest.mark.parametrize("make_args", [
+    lambda sc, tmp: ["--out", str(sc)],                                    # the very path
+    lambda sc, tmp: ["--out", str(tmp / "." / sc.name)],                   # another spelling
+    lambda sc, tmp: ["--rerun", str(sc)],
+    lambda sc, tmp: ["--out", str(tmp / "x.h5"), "--rerun", str(tmp / "x.h5")],  # two outputs
+])
+def test_outputs_that_would_overwrite_the_scenario_or_each_other_are_refused(tmp_path, capsys,
+                                                                             make_args):
+    # found by a tester: `--out scenario.toml` replaced the scenario by an HDF5 file and
+    # `--out X --rerun X` left a corrupt file after a traceback. Refused before any set-up
+    # (exit 2, one line), and the scenario file is left as it was.
+    path = tmp_path / "scenario.toml"
+    path.write_text(SCENARIO, encoding="utf-8")
+    assert main(["run", str(path), *make_args(path, tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and ("would replace the input" in err or "are the same file" in err)
+    assert path.read_text(encoding="utf-8") == SCENARIO and not (tmp_path / "x.h5").exists()

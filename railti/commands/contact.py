@@ -22,6 +22,11 @@ the grid (problem = "steady" or "shift"; creepage, shift = [wx, wy] or prescribe
     creepage = [1e-3, 0.0, 0.0]   # xi, eta [-], phi [1/m]
     mu = 0.33
     speed = 10.0            # m/s
+
+--json prints one strict JSON object (no NaN/Infinity). A non-finite result (e.g. an
+overflow for extreme inputs) is a solver failure (exit status 3), not output. Before solving:
+--out and --rerun must not be the case file or each other and their folders must exist;
+--rerun needs a grid method (fastsim or exact, problem other than "none").
 """
 
 HELP = "solve one contact problem (Hertz; linear, VJ, SHE, FASTSIM or exact NORM/TANG)"
@@ -38,17 +43,27 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    import json
     import statistics
     import time
 
+    from railti.commands._checks import check_outputs, json_dumps
     from railti.errors import InputError
     from railti.io.contact_case import load_contact_case
+    from railti.io.plot_output import check_plot_path
     from railti.model.contact.single import solve_case
 
     if args.repeat < 1:
         raise InputError(f"--repeat must be >= 1, got {args.repeat}")
+    rerun = getattr(args, "rerun", None)
+    check_outputs({"the case": args.case}, {"--out": args.out, "--rerun": rerun})
+    for option, path in (("--out", args.out), ("--rerun", rerun)):
+        if path:
+            check_plot_path(path, option)
     case = load_contact_case(args.case)
+    t = case.tangential
+    if rerun and (t.problem == "none" or t.method not in GRID_METHODS):
+        method = "hertz (problem = \"none\")" if t.problem == "none" else t.method
+        raise InputError(f"--rerun needs a grid method ({' or '.join(GRID_METHODS)}), the case uses {method}")
     result = solve_case(case)  # warm-up: compiles kernels, not timed
     times = []
     for _ in range(args.repeat):
@@ -57,23 +72,43 @@ def run(args) -> int:
         times.append(time.perf_counter() - start)
     out = result.scalars()
     out["elapsed_s"] = statistics.median(times)
+    check_finite(result)
     if args.out:
         _write_hdf5(args.out, case, result)
-    if getattr(args, "rerun", None):
-        if result.pressure is None:
-            raise InputError("--rerun needs a grid method (fastsim or exact)")
+    if rerun:
         from railti.io.rerun_contact import write_contact_recording
 
-        write_contact_recording(args.rerun, result.pressure, px=result.px, py=result.py,
+        write_contact_recording(rerun, result.pressure, px=result.px, py=result.py,
                                 state=result.state, mu=case.tangential.mu, scalars=out)
     if args.json:
-        print(json.dumps(out))
+        print(json_dumps(out))
     else:
         print(format_table(out))
-        for written in (args.out, getattr(args, "rerun", None)):
+        for written in (args.out, rerun):
             if written:
                 print(f"written: {written}")
     return 0
+
+
+GRID_METHODS = ("fastsim", "exact")     # the methods whose result has pressure/traction grids
+
+
+def check_finite(result) -> None:
+    """SolverError naming the quantities of ``result`` (ContactResult) that are NaN or
+    infinite: scalars and the pressure / traction grids [Pa]."""
+    import numpy as np
+
+    from railti.commands._checks import non_finite_fields
+    from railti.errors import SolverError
+
+    bad = non_finite_fields(result.scalars())
+    for name in ("pressure", "px", "py"):
+        grid = getattr(result, name)
+        if grid is not None and not np.all(np.isfinite(grid)):
+            bad.append(f"{name} grid ({int(np.sum(~np.isfinite(grid)))} non-finite elements)")
+    if bad:
+        raise SolverError(f"{result.method}: non-finite result: {', '.join(bad)} (inputs outside the "
+                          "range of floating point? check the material and geometry)")
 
 
 def format_table(out: dict) -> str:

@@ -11,6 +11,11 @@ Outputs: an HDF5 file (--out) with /time, /vehicle/q, /vehicle/qd, /contact/forc
 /rail/deflection; a Rerun recording (--rerun FILE.rrd, every --rerun-every steps; open it
 with `rerun FILE.rrd`); and a run summary: maximum Y/Q against Nadal's limit, maximum
 pressure, lift-off and derailment flags, wall time and real-time factor.
+
+--json prints one strict JSON object (no NaN/Infinity). Undefined values are null:
+real_time_factor when no time was simulated (a run stopped at step 0), max_y_over_q,
+max_y_over_q_wheel and max_pressure_pa when no step was evaluated. An output file that is the
+scenario file, or --out and --rerun naming the same file, is refused before any set-up.
 """
 
 HELP = "coupled vehicle-track-contact simulation of a scenario (HDF5 / Rerun outputs)"
@@ -28,15 +33,18 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    import json
     import sys
 
+    from railti.commands._checks import check_outputs, json_dumps
     from railti.errors import InputError
-    from railti.io.scenario_file import load_scenario
-    from railti.model.simulation import Simulation
 
     if args.rerun_every is not None and args.rerun_every < 1:
         raise InputError(f"--rerun-every must be >= 1, got {args.rerun_every}")
+    check_outputs({"the scenario": args.scenario}, {"--out": args.out, "--rerun": args.rerun})
+
+    from railti.io.scenario_file import load_scenario
+    from railti.model.simulation import Simulation
+
     scenario = load_scenario(args.scenario)
     sim = Simulation(scenario)
     recorders = []
@@ -62,12 +70,12 @@ def run(args) -> int:
         raise
     for r in recorders:
         r.close(completed=summary.error is None)
-    out = summary.as_dict()
+    out = summary_json(summary)
     out.update(scenario=scenario.name, source=scenario.source, time_step_s=sim.dt,
                step_limit_s=sim.step_limit, setup_s=sim.setup_seconds,
                outputs={"hdf5": args.out, "rerun": args.rerun})
     if args.json:
-        print(json.dumps(out, default=float))
+        print(json_dumps(out))
     else:
         _print_summary(summary, sim, args)
     if summary.error is not None:
@@ -76,6 +84,18 @@ def run(args) -> int:
 
 
 # -- progress and summary --------------------------------------------------------------------
+
+def summary_json(summary) -> dict:
+    """``summary.as_dict()`` with the undefined values as None: the real-time factor of a run
+    that simulated no time (it is wall / 0), and the maxima over steps (Y/Q starts at -inf,
+    the pressure at 0) when no step was evaluated."""
+    out = summary.as_dict()
+    if not summary.simulated_time > 0.0:
+        out["real_time_factor"] = None
+    if summary.max_y_over_q == float("-inf"):       # no step evaluated: the maxima are undefined
+        out.update(max_y_over_q=None, max_y_over_q_wheel=None, max_pressure_pa=None)
+    return out
+
 
 def _run_with_progress(sim, observer):
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -104,8 +124,11 @@ def _print_summary(summary, sim, args) -> None:
     table = Table(title=f"railti run: {sim.scenario.name}", show_header=False)
     table.add_row("simulated", f"{s.distance:.2f} m, {s.simulated_time:.4g} s, {s.steps} steps of {sim.dt:.3g} s")
     flag = "[red]ABOVE[/red]" if s.derailment else "below"
-    table.add_row("max Y/Q", f"{s.max_y_over_q:.3f} ({s.max_y_over_q_wheel}); Nadal limit "
-                             f"{s.nadal_limit:.3f}: {flag}")
+    if s.max_y_over_q == float("-inf"):
+        table.add_row("max Y/Q", f"no step evaluated; Nadal limit {s.nadal_limit:.3f}")
+    else:
+        table.add_row("max Y/Q", f"{s.max_y_over_q:.3f} ({s.max_y_over_q_wheel}); Nadal limit "
+                                 f"{s.nadal_limit:.3f}: {flag}")
     exact = sim.scenario.contact.exact_wheelsets
     if exact:
         c = sim.scenario.contact
@@ -116,7 +139,8 @@ def _print_summary(summary, sim, args) -> None:
     table.add_row("lift-off", f"yes, {s.lift_off_steps} steps" if s.lift_off else "no")
     table.add_row("derailment (Nadal)", "yes" if s.derailment else "no")
     table.add_row("wall time", f"{s.wall_time:.1f} s (+ {sim.setup_seconds:.1f} s set-up); "
-                               f"real-time factor {s.real_time_factor:.1f}")
+                               + (f"real-time factor {s.real_time_factor:.1f}" if s.simulated_time > 0
+                                  else "no time simulated"))
     table.add_row("by stage", ", ".join(f"{k} {v:.1f} s" for k, v in s.stages.items()))
     if sim.step_limit:
         table.add_row("step limits", ", ".join(f"{k} {v:.3g}" for k, v in sim.step_limit.items()))

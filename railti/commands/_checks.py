@@ -1,0 +1,83 @@
+"""Checks shared by the sub-commands (not a sub-command itself; imports nothing heavy).
+
+* :func:`check_outputs` — before any set-up, refuse an output file (--out, --rerun, --plot)
+  that is the input file or another output of the same command: HDF5 and Rerun writers
+  truncate their file, so ``railti run case.toml --out case.toml`` would replace the case by
+  an HDF5 file, and ``--out X --rerun X`` would leave one corrupt file.
+* :func:`json_dumps` — the --json output of every sub-command: strict JSON (no NaN or
+  Infinity tokens). A non-finite number that reaches it is a failed computation, reported as
+  a :class:`~railti.errors.SolverError` naming the field; fields that are undefined in some
+  cases (e.g. the real-time factor of a run of 0 steps) are set to None by the command
+  before, and documented in its docstring.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import numbers
+import os
+from pathlib import Path
+
+from railti.errors import InputError, SolverError
+
+
+def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
+    """True when paths ``a`` and ``b`` name the same file: os.path.samefile when both exist
+    (hard and symbolic links, ``./x`` against ``x``), else equal resolved absolute paths."""
+    if os.path.exists(a) and os.path.exists(b):
+        return os.path.samefile(a, b)
+    return Path(a).resolve() == Path(b).resolve()
+
+
+def check_outputs(inputs: dict[str, str | os.PathLike | None],
+                  outputs: dict[str, str | os.PathLike | None]) -> None:
+    """Refuse (InputError) an output path that is an input or another output.
+
+    ``inputs`` maps a label ("the scenario", "the case") to an input path, ``outputs`` an
+    option name ("--out") to its path; None entries (not given) are skipped."""
+    given_in = [(k, p) for k, p in inputs.items() if p is not None]
+    given_out = [(k, p) for k, p in outputs.items() if p is not None]
+    for option, path in given_out:
+        for label, source in given_in:
+            if same_file(path, source):
+                raise InputError(f"{option} {path} is {label} {source}: writing it would replace the "
+                                 "input; choose another output file")
+    for i, (opt_a, path_a) in enumerate(given_out):
+        for opt_b, path_b in given_out[i + 1:]:
+            if same_file(path_a, path_b):
+                raise InputError(f"{opt_a} {path_a} and {opt_b} {path_b} are the same file; give each "
+                                 "output its own file")
+
+
+def non_finite_fields(obj, where: str = "") -> list[str]:
+    """Paths ("fx", "conicity[2].wavelength") of the non-finite numbers in a JSON-like object
+    of dicts, lists, tuples and numbers (NumPy scalars included)."""
+    if isinstance(obj, dict):
+        return [p for k, v in obj.items() for p in non_finite_fields(v, f"{where}.{k}" if where else str(k))]
+    if isinstance(obj, (list, tuple)):
+        return [p for k, v in enumerate(obj) for p in non_finite_fields(v, f"{where}[{k}]")]
+    if isinstance(obj, (bool, numbers.Integral, str)) or obj is None:
+        return []
+    if isinstance(obj, numbers.Real) or hasattr(obj, "__float__"):
+        return [] if math.isfinite(float(obj)) else [f"{where} = {float(obj)}"]
+    return []
+
+
+def json_dumps(obj) -> str:
+    """Strict JSON of ``obj`` (NumPy scalars as numbers); a NaN or infinite value anywhere is a
+    SolverError naming the first fields, not output."""
+    bad = non_finite_fields(obj)
+    if bad:
+        more = f" and {len(bad) - 3} more" if len(bad) > 3 else ""
+        raise SolverError("non-finite result (no valid JSON): " + ", ".join(bad[:3]) + more)
+    return json.dumps(obj, allow_nan=False, default=_number)
+
+
+def _number(value):
+    """json.dumps fallback: NumPy integer and float scalars as Python numbers."""
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if hasattr(value, "__float__"):
+        return float(value)
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
