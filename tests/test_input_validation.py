@@ -50,3 +50,98 @@ def test_run_initial_lateral_must_lie_within_the_table():
         _scenario("lateral_range = 0.0015\ntable_step = 0.00025", "initial_lateral = -0.002")
     ok = _scenario("lateral_range = 0.0015\ntable_step = 0.00025", "initial_lateral = 0.001")
     assert ok.run.initial_lateral == 0.001
+
+
+# -- railti contact ----------------------------------------------------------------------------
+CONTACT = """
+[geometry]
+type = "quadratic"
+A = 0.8
+{geometry}
+[grid]
+{grid}
+[normal]
+{normal}
+[tangential]
+problem = "steady"
+method = "fastsim"
+creepage = [1e-3, 0.0, 0.0]
+mu = 0.3
+speed = 10.0
+"""
+
+
+def _contact(geometry="a_over_b = 0.5", grid="nx = 20\nny = 20", normal="force = 106700.0"):
+    from railti.io.contact_case import contact_case_from_text
+
+    return contact_case_from_text(CONTACT.format(geometry=geometry, grid=grid, normal=normal),
+                                  source="case.toml")
+
+
+@pytest.mark.parametrize("normal, message", [
+    # 1e-300 m crashed with ZeroDivisionError in hertz._solution (N underflows to 0); 10 m
+    # was solved as N = 5e12 N; 1e300 N likewise
+    ("approach = 1e-300", r"case.toml: \[normal\] approach: must be >= 1e-09, got 1e-300"),
+    ("approach = 10.0", r"\[normal\] approach: must be <= 0.01, got 10"),
+    ("force = 1e300", r"\[normal\] force: must be <= 1e\+08"),
+])
+def test_contact_normal_load_bounds(normal, message):
+    with pytest.raises(InputError, match=message):
+        _contact(normal=normal)
+
+
+def test_contact_normal_load_bounds_are_inclusive():
+    # the limits themselves are accepted (APPROACH_LIMITS, FORCE_LIMITS)
+    assert _contact(normal="approach = 1e-9").approach == 1e-9
+    assert _contact(normal="approach = 1e-2").approach == 1e-2
+    assert _contact(normal="force = 1e8").normal_force == 1e8
+
+
+@pytest.mark.parametrize("geometry, message", [
+    # a_over_b = 1e6 was accepted (b = 2e-8 m, p0 = 1.3e14 Pa)
+    ("a_over_b = 1e6", r"\[geometry\] a_over_b: must be <= 1000, got 1e\+06"),
+    ("a_over_b = 1e-6", r"\[geometry\] a_over_b: must be >= 0.001"),
+    # curvatures whose ellipse is that slender (the larger curvature's axis is the shorter):
+    # B/A = 1e60 (no eccentricity solve needed) and B/A = 2e5 (a/b = 1224 by the Hertz solve)
+    ("B = 0.8e60", r"\[geometry\] B: curvatures A = 0.8, B = 8e\+59 1/m give an a/b above 9000"),
+    ("B = 1.6e5", r"\[geometry\] B: curvatures A = 0.8, B = 160000 1/m give a/b = 1.22e\+03"),
+    ("B = 4e-6", r"\[geometry\] B: curvatures A = 0.8, B = 4e-06 1/m give a/b = 0.000817"),
+])
+def test_contact_axis_ratio_bounds(geometry, message):
+    with pytest.raises(InputError, match=message):
+        _contact(geometry=geometry)
+
+
+def test_contact_ellipse_axis_ratio_bound():
+    from railti.io.contact_case import contact_case_from_text
+
+    text = CONTACT.replace('type = "quadratic"\nA = 0.8\n{geometry}', 'type = "ellipse"\na = 1e-12\nb = 1.0')
+    with pytest.raises(InputError, match=r"\[geometry\] b: a = 1e-12 m, b = 1 m give a/b = 1e-12"):
+        contact_case_from_text(text.format(grid="", normal="force = 1e5"))
+
+
+def test_contact_axis_ratio_limits_are_accepted():
+    # a/b = 1e-3 and 1e3 themselves, and curvatures giving a/b = 999.6 (B/A = 1.37e5)
+    assert _contact(geometry="a_over_b = 1e-3").geometry.a_over_b == 1e-3
+    assert _contact(geometry="a_over_b = 1e3").geometry.a_over_b == 1e3
+    assert _contact(geometry="B = 1.096e5").geometry.B == 1.096e5
+
+
+@pytest.mark.parametrize("grid, message", [
+    # scale 0.5: FASTSIM solved on half the ellipse (fx 4.8 kN instead of 32 kN) silently
+    ("scale = 0.5", r"\[grid\] scale: must be >= 1, got 0.5 \(the grid spans ±scale·\(a, b\)"),
+    ("scale = 1e-6", r"\[grid\] scale: must be >= 1, got 1e-06"),
+    ("scale = [1.1, 0.9]", r"\[grid\] scale: must be >= 1, got 0.9"),
+    ("scale = 11.0", r"\[grid\] scale: must be <= 10"),
+    ("nx = 1\nny = 1", r"\[grid\] nx: must be >= 4, got 1"),
+    ("nx = 8\nny = 3", r"\[grid\] ny: must be >= 4, got 3"),
+])
+def test_contact_grid_bounds(grid, message):
+    with pytest.raises(InputError, match=message):
+        _contact(grid=grid)
+
+
+def test_contact_grid_limits_are_accepted():
+    case = _contact(grid="nx = 4\nny = 4\nscale = 1.0")
+    assert (case.grid.nx, case.grid.ny, case.grid.scale) == (4, 4, (1.0, 1.0))
+    assert _contact(grid="scale = [1.0, 10.0]").grid.scale == (1.0, 10.0)

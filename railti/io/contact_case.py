@@ -7,6 +7,21 @@ All values SI. Sections and keys (everything else is rejected by name):
                           type = "ellipse":   a, b [m] (curvatures follow from N or δ)
     [grid]                nx, ny, scale (or scale = [sx, sy]); default 40 × 40 over 1.1 × (a, b)
     [normal]              force [N] or approach [m]
+
+Plausibility bounds (InputError naming the key, value and bound otherwise):
+
+* the Hertz ellipse's a/b within :data:`AXIS_RATIO_LIMITS` (1e-3 … 1e3), whether given as
+  ``a_over_b``, as the ellipse ``a``, ``b`` or following from curvatures ``A``, ``B``: Kalker's
+  table covers 0.1 … 10 and his slender-ellipse asymptotes beyond; the Hertz eccentricity
+  solve starts from a table up to a curvature ratio of 1e6 (a/b ≈ 7000);
+* ``approach`` within :data:`APPROACH_LIMITS` (1e-9 … 1e-2 m) and ``force`` within
+  :data:`FORCE_LIMITS` (1e-6 … 1e8 N): a 1 nm approach is below any surface roughness, 10 mm
+  and 10⁸ N (10 000 t) are far beyond any wheel–rail contact and beyond small-strain
+  elasticity, on which Hertz and the half-space solvers rest;
+* the grid of FASTSIM / exact: ``nx``, ``ny`` >= 4 (FASTSIM integrates each strip along x,
+  NORM/TANG need a few elements across the patch), ``scale`` within 1 … 10: the grid spans
+  ±scale·(a, b) of the Hertz ellipse, so a scale below 1 truncates the patch (FASTSIM cuts
+  it silently, NORM squeezes it) and one above 10 leaves < 1 % of the elements in contact.
     [tangential]          problem = "none" | "steady" | "shift" (shift: method "exact");
                           method; creepage = [ξ, η, φ [1/m]]; mu; speed [m/s];
                           traction_bound; flexibility (FASTSIM); exact only: shift = [wx, wy]
@@ -15,6 +30,7 @@ All values SI. Sections and keys (everything else is rejected by name):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,6 +38,11 @@ from railti.io.toml_table import REQUIRED, Table, parse_toml, read_toml
 from railti.model.materials import ContactMaterial, Material
 
 PROBLEMS = ("none", "steady", "shift")
+AXIS_RATIO_LIMITS = (1.0e-3, 1.0e3)   # a/b of the Hertz ellipse
+APPROACH_LIMITS = (1.0e-9, 1.0e-2)    # m
+FORCE_LIMITS = (1.0e-6, 1.0e8)        # N
+SCALE_LIMITS = (1.0, 10.0)            # grid half-widths over the Hertz semi-axes
+GRID_MIN = 4                          # elements along x and along y
 METHODS = ("linear", "vermeulen-johnson", "shen-hedrick-elkins", "fastsim", "exact")
 GRID_METHODS = ("fastsim", "exact")
 
@@ -118,26 +139,57 @@ def _geometry(top: Table) -> Geometry:
         A = t.number("A", gt=0.0, why="curvature must be positive for a Hertzian contact")
         if t.has("B") == t.has("a_over_b"):
             raise t.error("B", "give exactly one of B [1/m] and a_over_b")
+        lo, hi = AXIS_RATIO_LIMITS
         geometry = Geometry(kind, A=A, B=t.number("B", None, gt=0.0,
                                                   why="curvature must be positive for a Hertzian contact"),
-                            a_over_b=t.number("a_over_b", None, gt=0.0))
+                            a_over_b=t.number("a_over_b", None, ge=lo, le=hi,
+                                              why="semi-axis ratio of the Hertz ellipse"))
+        if geometry.B is not None:
+            _check_axis_ratio(t, "B", _ratio_of_curvatures(A, geometry.B),
+                              f"curvatures A = {A:g}, B = {geometry.B:g} 1/m give")
     else:
         geometry = Geometry(kind, a=t.number("a", gt=0.0), b=t.number("b", gt=0.0))
+        _check_axis_ratio(t, "b", geometry.a / geometry.b,
+                          f"a = {geometry.a:g} m, b = {geometry.b:g} m give")
     t.done()
     return geometry
+
+
+def _ratio_of_curvatures(A: float, B: float) -> float:
+    """a/b of the Hertz ellipse of curvatures A (along x), B [1/m] (the larger curvature's
+    axis is the shorter one). For a curvature ratio beyond 1e7, whose ellipse (a/b or b/a
+    > 9000; 9785 at 1e7) is far outside AXIS_RATIO_LIMITS, 0.0 (A > B) or inf (B > A)."""
+    from railti.model.contact.hertz import axis_ratio_from_curvatures
+
+    if max(A / B, B / A) > 1e7:
+        return 0.0 if A > B else math.inf
+    g = axis_ratio_from_curvatures(A, B)  # short/long
+    return g if A > B else 1.0 / g
+
+
+def _check_axis_ratio(t: Table, key: str, ratio: float, what: str) -> None:
+    lo, hi = AXIS_RATIO_LIMITS
+    if not lo <= ratio <= hi:
+        got = {0.0: "an a/b below 1/9000", math.inf: "an a/b above 9000"}.get(ratio, f"a/b = {ratio:.3g}")
+        raise t.error(key, f"{what} {got} for the Hertz ellipse; it must lie within "
+                           f"{lo:g} … {hi:g} (Kalker's creepage coefficients and the Hertz "
+                           "solution are not made for slenderer ellipses)")
 
 
 def _grid(top: Table) -> Grid:
     t = top.table("grid")
     scale = t.raw("scale", 1.1)
+    lo, hi = SCALE_LIMITS
+    why = ("the grid spans ±scale·(a, b) of the Hertz ellipse: below 1 it cuts off the "
+           "contact patch, above 10 few elements lie in it")
     if isinstance(scale, (int, float)) and not isinstance(scale, bool):
-        scale = (t.check_number("scale", scale, gt=0.0),) * 2
+        scale = (t.check_number("scale", scale, ge=lo, le=hi, why=why),) * 2
     else:
         scale = t.numbers("scale", length=2)
-        if min(scale) <= 0.0:
-            raise t.error("scale", "must be > 0")
-    grid = Grid(nx=t.integer("nx", 40, ge=1, le=4096), ny=t.integer("ny", 40, ge=1, le=4096),
-                scale=tuple(scale))
+        for value in scale:
+            t.check_number("scale", value, ge=lo, le=hi, why=why)
+    grid = Grid(nx=t.integer("nx", 40, ge=GRID_MIN, le=4096),
+                ny=t.integer("ny", 40, ge=GRID_MIN, le=4096), scale=tuple(scale))
     t.done()
     return grid
 
@@ -192,8 +244,12 @@ def contact_case_from_dict(data: dict, *, text: str = "", source: str = "") -> C
     normal = top.table("normal", required=True)
     if normal.has("force") == normal.has("approach"):
         raise normal.error("force", "give exactly one of force [N] and approach [m]")
-    force = normal.number("force", None, gt=0.0)
-    approach = normal.number("approach", None, gt=0.0)
+    force = normal.number("force", None, ge=FORCE_LIMITS[0], le=FORCE_LIMITS[1],
+                          why="normal force [N]: 1e8 N is 10 000 t, far beyond small-strain "
+                              "elastic contact")
+    approach = normal.number("approach", None, ge=APPROACH_LIMITS[0], le=APPROACH_LIMITS[1],
+                             why="approach of the bodies [m]: 10 mm is far beyond small-strain "
+                                 "elastic contact, 1 nm below any surface roughness")
     normal.done()
     tangential = _tangential(top)
     top.done()
