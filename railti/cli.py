@@ -64,6 +64,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"railti {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:          # `railti ... --json | head`: the reader left, not an error of ours
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # no second error at exit
+        return 141                   # 128 + SIGPIPE, as a shell reports it
 
 
 if __name__ == "__main__":

@@ -58,3 +58,34 @@ def test_critical_speed_search_brackets_the_first_unstable_mode():
     assert v_c is not None and freq > 2.0  # bogie hunting, not a neutral or car-body mode
     assert least_stable_mode(layout, contact, v_c - 1.0).real < 0.0
     assert least_stable_mode(layout, contact, v_c + 1.0).real > 0.0
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--radius", "nan"], "--radius must be a finite curve radius"),      # was: tangent track
+    (["--radius=inf"], "--radius must be a finite curve radius"),
+    (["--radius=-inf"], "--radius must be a finite curve radius"),
+    (["--radius", "20"], "at least 50 m"),
+    (["--speed", "1e9"], "--speed must be in (0, 150] m/s"),             # the scenario limit
+    (["--speed", "nan"], "--speed must be in (0, 150] m/s"),
+    (["--creep", "0"], "--creep must be a finite creep coefficient > 0"),  # was NaN in the JSON
+    (["--creep", "inf"], "--creep must be a finite creep coefficient > 0"),
+    (["--cant", "nan"], "--cant must be finite"),
+    (["--conicity", "nan"], "--conicity must be finite"),
+    (["--half-gauge", "0"], "--half-gauge must be finite and > 0"),
+    (["--critical-speed", "--v-max", "1e9"], "--v-max must be in (10, 150] m/s"),
+])
+def test_vehicle_numbers_out_of_range_are_one_line_input_errors(capsys, args, message):
+    # found by a tester: these were accepted and gave NaN/Infinity in the JSON. Exit 2, one
+    # line, before the vehicle is read or analysed; nothing on stdout.
+    assert main(["vehicle", *args, "--json"]) == 2
+    captured = capsys.readouterr()
+    assert message in captured.err and "\n" not in captured.err.strip() and captured.out == ""
+
+
+def test_vehicle_json_is_strict(capsys):
+    # tangent track: radius_m is null (documented), no NaN/Infinity token anywhere
+    def refuse(token):
+        raise ValueError(token)
+    assert main(["vehicle", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out, parse_constant=refuse)
+    assert out["radius_m"] is None

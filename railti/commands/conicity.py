@@ -26,18 +26,21 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    import json
     import sys
     import time
 
     from railti.errors import InputError
-    from railti.io.plot_output import check_plot_path
+    from railti.commands._checks import check_outputs, json_dumps
+    from railti.io.plot_output import check_figure_path
     from railti.io.wheelset_case import load_wheelset_case
     from railti.model.conicity import conicity_en15302, conicity_harmonic, geometry_functions
 
     case = load_wheelset_case(args.case)
-    if args.plot:
-        check_plot_path(args.plot)
+    plot_path = None
+    if args.plot:      # the given path, then the one written (".png" appended without extension)
+        check_outputs({"the case": args.case}, {"--plot": args.plot})
+        plot_path = check_figure_path(args.plot)
+        check_outputs({"the case": args.case}, {"--plot": plot_path})
     track = case.track()
     start = time.perf_counter()
     if sys.stdout.isatty() and not args.json:
@@ -66,10 +69,10 @@ def run(args) -> int:
                      "contact_angle": table.contact_angle.tolist(),
                      "rolling_radius": table.rolling_radius.tolist()},
         "elapsed_s": time.perf_counter() - start}
-    if args.plot:
-        _plot(args.plot, table, rows)
+    if plot_path:
+        _plot(plot_path, table, rows)
     if args.json:
-        print(json.dumps(out))
+        print(json_dumps(out))
         return 0
     print(f"{'y':>7} {'dr':>8} {'roll':>7} {'yw_L':>7} {'yr_L':>7} {'yw_R':>7} {'yr_R':>7} "
           f"{'ang_L':>7} {'ang_R':>7}")
@@ -91,7 +94,7 @@ def run(args) -> int:
     print(f"e0 = {table.e0:.4f} m, r0 = {track.nominal_radius:.3f} m, "
           f"elapsed {out['elapsed_s']:.2f} s")
     if args.plot:
-        print(f"plot: {args.plot}")
+        print(f"plot: {plot_path}")
     return 0
 
 

@@ -32,14 +32,14 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    import json
     import sys
     import time
     from importlib import resources
 
     import numpy as np
 
-    from railti.io.plot_output import check_plot_path
+    from railti.commands._checks import check_outputs, json_dumps
+    from railti.io.plot_output import check_figure_path
     from railti.io.toml_table import Table, parse_toml, read_toml
     from railti.io.track_file import receptance_case_from_table
     from railti.model.receptance import compute_receptance
@@ -52,8 +52,11 @@ def run(args) -> int:
         text = resources.files("railti.data").joinpath("receptance_default.toml").read_text("utf-8")
         data = parse_toml(text, source)
     case = receptance_case_from_table(Table(data, "", source))
-    if args.plot:
-        check_plot_path(args.plot)
+    plot_path = None
+    if args.plot:      # the given path, then the one written (".png" appended without extension)
+        check_outputs({"the case": args.case}, {"--plot": args.plot})
+        plot_path = check_figure_path(args.plot)
+        check_outputs({"the case": args.case}, {"--plot": plot_path})
 
     start = time.perf_counter()
     if sys.stdout.isatty() and not args.json:
@@ -65,8 +68,8 @@ def run(args) -> int:
         result = compute_receptance(case)
     elapsed = time.perf_counter() - start
 
-    if args.plot:
-        plot(result, args.plot)
+    if plot_path:
+        plot(result, plot_path)
     if args.json:
         out = {
             "frequency": result.frequency.tolist(),
@@ -79,7 +82,7 @@ def run(args) -> int:
             "position": case.position, "direction": case.direction, "load": case.load,
             "dofs": result.dofs, "elapsed_s": elapsed,
         }
-        print(json.dumps(out))
+        print(json_dumps(out))
         return 0
     print(f"{case.direction} receptance, load on {case.load} at {case.position}; "
           f"{len(result.frequency)} frequencies {result.frequency[0]:g}–{result.frequency[-1]:g} Hz, "
@@ -89,7 +92,7 @@ def run(args) -> int:
     k = int(np.argmin(np.abs(result.frequency - 100.0)))
     print(f"  |α| at {result.frequency[k]:.0f} Hz: {abs(result.point[k]):.3e} m/N")
     if args.plot:
-        print(f"  plot: {args.plot}")
+        print(f"  plot: {plot_path}")
     return 0
 
 

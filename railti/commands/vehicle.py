@@ -8,7 +8,17 @@ Examples:
     railti vehicle                                   # Manchester coach, straight track
     railti vehicle --radius 1000 --cant 0.1 --speed 35
     railti vehicle --critical-speed --conicity 0.2 --json
+
+The numbers are checked before any work: a finite --radius with |R| >= 50 m (omit it for
+tangent track), 0 < --speed <= 150 m/s (the scenario limit), --creep > 0, a finite cant,
+conicity >= 0, half gauge > 0, and 10 < --v-max <= 150 m/s. --json prints strict JSON (no
+NaN/Infinity); radius_m is null on tangent track, critical_speed_m_s and
+hunting_frequency_Hz null when no critical speed lies below --v-max.
 """
+
+SPEED_LIMIT = 150.0      # m/s, as [vehicle] speed of a scenario (railti.io.scenario_file)
+MIN_RADIUS = 50.0        # m, as railti.model.vehicle_analysis.circular_path
+V_MIN_SEARCH = 10.0      # m/s, the first speed of the critical-speed scan
 
 HELP = "vehicle on coned wheels: wheel loads, steady curving, linear critical speed"
 
@@ -28,13 +38,14 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    import json
     import sys
 
+    from railti.commands._checks import json_dumps
     from railti.io.vehicle_file import load_vehicle
     from railti.model.contact.linear_wheelset import LinearWheelset
     from railti.model.vehicle_analysis import critical_speed, equilibrium
 
+    check_arguments(args)
     layout = load_vehicle(args.file)
     contact = LinearWheelset(args.conicity, args.half_gauge, args.creep, args.creep)
     eq = equilibrium(layout, contact, args.speed, args.radius, args.cant)
@@ -51,7 +62,7 @@ def run(args) -> int:
             status = console.status("critical speed: starting")
             status.start()
         try:
-            v_c, freq = critical_speed(layout, contact, v_max=args.v_max,
+            v_c, freq = critical_speed(layout, contact, v_min=V_MIN_SEARCH, v_max=args.v_max,
                                        progress=(lambda v: status.update(f"critical speed: {v:.1f} m/s"))
                                        if show else None)
         finally:
@@ -60,7 +71,7 @@ def run(args) -> int:
         out["critical_speed_m_s"] = v_c
         out["hunting_frequency_Hz"] = freq
     if args.json:
-        print(json.dumps(out))
+        print(json_dumps(out))
         return 0
     print(f"{layout.name} at {args.speed:g} m/s, "
           + ("tangent track" if args.radius is None else f"R = {args.radius:g} m, cant {args.cant * 1e3:g} mm")
@@ -76,3 +87,29 @@ def run(args) -> int:
         else:
             print(f"linear critical speed: {v_c:.1f} m/s ({v_c * 3.6:.0f} km/h), hunting at {freq:.2f} Hz")
     return 0
+
+
+def check_arguments(args) -> None:
+    """InputError for a number outside its range (NaN and ±inf included): see the docstring."""
+    import math
+
+    from railti.errors import InputError
+
+    def need(ok: bool, option: str, value: float, what: str) -> None:
+        if not ok:
+            raise InputError(f"{option} must be {what}, got {value:g}")
+
+    r = args.radius
+    if r is not None:
+        need(math.isfinite(r), "--radius", r, "a finite curve radius [m] (omit --radius for tangent track)")
+        need(abs(r) >= MIN_RADIUS, "--radius", r, f"at least {MIN_RADIUS:g} m in magnitude (sign: direction)")
+    v = args.speed
+    need(0.0 < v <= SPEED_LIMIT, "--speed", v, f"in (0, {SPEED_LIMIT:g}] m/s")
+    need(math.isfinite(args.creep) and args.creep > 0.0, "--creep", args.creep,
+         "a finite creep coefficient > 0 N")
+    need(math.isfinite(args.cant), "--cant", args.cant, "finite [m]")
+    need(math.isfinite(args.conicity) and args.conicity >= 0.0, "--conicity", args.conicity, "finite and >= 0")
+    need(math.isfinite(args.half_gauge) and args.half_gauge > 0.0, "--half-gauge", args.half_gauge,
+         "finite and > 0 m")
+    need(V_MIN_SEARCH < args.v_max <= SPEED_LIMIT, "--v-max", args.v_max,
+         f"in ({V_MIN_SEARCH:g}, {SPEED_LIMIT:g}] m/s")

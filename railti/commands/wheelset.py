@@ -38,6 +38,9 @@ of the rail on the wheel in the track frame (x forward, y left, z up), force_lev
 the level frame of a canted track (y horizontal, z up along the true vertical; equal to
 force_track without cant). With cant, positions are in the (canted) track frame and
 vertical_force acts along the true vertical.
+
+A case file needs at least one [[position]]. --json prints strict JSON (no NaN/Infinity; a
+non-finite result is a solver failure, exit status 3).
 """
 
 HELP = "wheelset on track: contact search, patches, creepages and forces per position"
@@ -52,19 +55,24 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    import json
     import sys
     import time
 
+    from railti.commands._checks import check_outputs, json_dumps
+    from railti.errors import InputError
     from railti.io.plot_output import check_plot_path
     from railti.io.wheelset_case import load_wheelset_case
     from railti.model.wheel_rail import Motion, Pose
     from railti.model.wheelset_forces import solve_wheelset
 
+    check_outputs({"the case": args.case}, {"--rerun": args.rerun})
     case = load_wheelset_case(args.case)
     if args.rerun:
         check_plot_path(args.rerun, "--rerun")
-    track, settings = case.track(), case.settings()
+    track, settings = case.track(), case.settings()       # reads the profiles: their errors first
+    if not case.positions:
+        raise InputError(f"no [[position]] in {args.case}: nothing to solve (add at least one "
+                         "[[position]] table with lateral and vertical_force or vertical)")
     out = {"positions": []}
     solved = []
     start = time.perf_counter()
@@ -91,7 +99,7 @@ def run(args) -> int:
     if args.rerun:
         _record(args.rerun, track, case, solved)
     if args.json:
-        print(json.dumps(out))
+        print(json_dumps(out))
     else:
         print(format_table(out))
         if args.rerun:

@@ -1,5 +1,6 @@
 """Output files of the sub-commands (``--plot FILE.png``, ``--rerun FILE.rrd``): checked
-before any solving; matplotlib is an optional extra."""
+before any solving (:func:`check_figure_path` for figures: folder, format); matplotlib is an
+optional extra."""
 
 from __future__ import annotations
 
@@ -20,6 +21,40 @@ def check_plot_path(path: str | Path, option: str = "--plot") -> Path:
     return path
 
 
+def check_figure_path(path: str | Path, option: str = "--plot") -> Path:
+    """The file a figure will be written to, checked before any solving (InputError).
+
+    The format is the extension: one matplotlib writes (png, pdf, svg, eps, jpg, webp, ...; pgf
+    only with its LaTeX installed). No extension means PNG and ``.png`` is appended — the
+    returned path is the one written, for the command to print. A folder is refused."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{option} {path} is a folder; give a file name, e.g. {path / 'plot.png'}")
+    if not path.suffix:
+        path = path.with_name(path.name + ".png")
+    check_plot_path(path, option)
+    formats = supported_formats()
+    ext = path.suffix[1:].lower()
+    if ext not in formats:
+        raise InputError(f"{option} {path}: unsupported figure format {ext!r}; use one of "
+                         f"{', '.join(sorted(formats))}")
+    return path
+
+
+def supported_formats() -> set[str]:
+    """The file extensions matplotlib can save a figure as here (needs matplotlib)."""
+    import shutil
+
+    pyplot()
+    import matplotlib
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    formats = set(FigureCanvasBase.get_supported_filetypes())
+    if not shutil.which(matplotlib.rcParams["pgf.texsystem"]):
+        formats.discard("pgf")      # the pgf backend runs LaTeX
+    return formats
+
+
 def pyplot():
     """matplotlib.pyplot on the non-interactive Agg backend, or an InputError naming the extra."""
     try:
@@ -34,6 +69,6 @@ def pyplot():
 
 def save_figure(fig, path: str | Path) -> None:
     try:
-        fig.savefig(path, dpi=120)
+        fig.savefig(path, dpi=120, format=Path(path).suffix[1:].lower() or None)
     except OSError as exc:
         raise InputError(f"--plot {path}: cannot be written ({exc})") from None
