@@ -504,3 +504,52 @@ def test_pose_at_vertical_keeps_its_rotation():
     assert moved == Pose(0.003, -0.4601, -0.002, 0.011)
     assert moved.rotation() is rotation
     assert np.array_equal(rotation, Pose(0.003, -0.4601, -0.002, 0.011).rotation())
+
+
+@pytest.mark.parametrize("normal", ["hertz", "exact"])
+def test_prescribed_vertical_deeper_than_20_mm_is_refused(track, normal):
+    # The tester's vertical = 0.3 m (160 mm of rigid overlap) was solved into FN = 6e9 N. The
+    # position where the wheel carries 1 N (Hertz approach ~0.1 µm) lowered by 25 mm overlaps
+    # by 25.0 mm (to 1 µm), beyond wheelset_forces.MAX_PENETRATION (20 mm, the load solve's
+    # own limit): an InputError naming the vertical value and the overlap, for the Hertz and
+    # the exact normal solver alike, before any patch is solved. 19 mm is still solved.
+    from railti.errors import InputError
+
+    pose = Pose(-0.002, 0.0, 0.0, 0.0)
+    touching = solve_wheel(track, MATERIAL, pose, Motion(2.0), "left", ContactSettings(),
+                           vertical_force=1.0)
+    deep = replace(pose, vertical=touching.vertical - 0.025)
+    settings = ContactSettings(normal=normal, tangential="fastsim")
+    with pytest.raises(InputError, match=rf"left wheel: the prescribed vertical = "
+                                         rf"{deep.vertical:g} m pushes the wheel 25.0 mm into "
+                                         rf"the rail .* at most 20 mm"):
+        solve_wheel(track, MATERIAL, deep, Motion(2.0), "left", settings)
+    if normal == "hertz":
+        res = solve_wheel(track, MATERIAL, replace(pose, vertical=touching.vertical - 0.019),
+                          Motion(2.0), "left", settings)
+        assert max(p.penetration for p in res.patches) == pytest.approx(0.019, abs=1e-6)
+
+
+def test_exact_grid_too_fine_is_refused_before_allocation(track):
+    # element_size 1.1e-6 m made NORM allocate 4.4 GiB (MemoryError traceback); at 2e-6 m the
+    # benchmark patch's grid has ~3e7 elements, beyond wheelset_forces.MAX_GRID_POINTS (1e6):
+    # an InputError naming element_size and the element size that would fit.
+    from railti.errors import InputError
+
+    settings = ContactSettings(normal="exact", tangential="fastsim", element_size=2e-6)
+    with pytest.raises(InputError, match=r"contact.element_size = 2e-06 m gives the patch at "
+                                         r"wheel y = .* elements, more than 1e\+06: use "
+                                         r"element_size >= "):
+        solve_wheel(track, MATERIAL, Pose(-0.002, 0.0, 0.0, 0.0), Motion(2.0), "left",
+                    settings, vertical_force=1e4)
+
+
+def test_wheelset_case_element_size_lower_bound():
+    # the case reader's element_size bound is 1e-5 m (10 µm) inclusive
+    from railti.errors import InputError
+    from railti.io.wheelset_case import parse_wheelset_text
+
+    base = "[contact]\nnormal = \"exact\"\ntangential = \"exact\"\nelement_size = {}\n"
+    assert parse_wheelset_text(base.format("1e-5")).element_size == 1e-5
+    with pytest.raises(InputError, match=r"\[contact\] element_size: must be >= 1e-05, got 5e-06"):
+        parse_wheelset_text(base.format("5e-6"))

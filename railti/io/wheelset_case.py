@@ -174,7 +174,9 @@ def parse_wheelset_case(data: dict, source: str = "", base: Path = Path("."),
     normal = contact.string("normal", "hertz", choices=("hertz", "exact"))
     tangential = contact.string("tangential", "fastsim", choices=("fastsim", "exact"))
     mu = contact.number("mu", 0.3, ge=0.0, le=2.0)
-    element = contact.number("element_size", 2.0e-4, gt=1e-6, le=5e-3)
+    element = contact.number("element_size", 2.0e-4, ge=1e-5, le=5e-3,
+                             why="element size [m] of the FASTSIM strips and exact grids: "
+                                 "finer than 10 µm gives millions of elements per patch")
     spin = contact.string("spin", "uniform", choices=("uniform", "local"))
     combine_distance = contact.number("combine_distance", 4.0e-3, ge=0.0, le=0.05)
     contact.done()

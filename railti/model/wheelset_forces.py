@@ -42,7 +42,7 @@ from railti.errors import InputError, SolverError
 from railti.model import hertz_fastsim
 from railti.model.contact import fastsim, hertz
 from railti.model.materials import ContactMaterial
-from railti.model.patch_gaps import gap_grids
+from railti.model.patch_gaps import gap_grids, patch_grid
 from railti.model.surfaces import RailSurface, WheelSurface
 from railti.model.wheel_rail import (ContactSearch, Motion, Patch, Pose, Track,
                                      hertz_stiffness, solve_vertical,
@@ -56,6 +56,12 @@ SPIN_MODES = ("uniform", "local")
 _VERTICAL_ITERATIONS = {"hertz": 12, "exact": 5}
 _LOAD_TOL = 1e-4           # relative error of the vertical force that ends the iteration
 MAX_CANT = 0.2             # rad (11°; real tracks stay below ~0.12 rad, 180 mm on 1.5 m)
+# deepest rigid overlap of a wheel at a prescribed vertical position [m]: the load solve
+# refuses more too (railti.model.wheel_rail.solve_vertical, kernels.hertz_fastsim TOO_DEEP)
+MAX_PENETRATION = 0.02
+# elements of one patch's exact (NORM/TANG) grid at most: ~1e6 elements take ~0.2 GB of
+# grids and influence FFTs; a finer grid is refused before it is allocated
+MAX_GRID_POINTS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -159,6 +165,8 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
         state[side] = dict(pose=pose_m, motion=motion_m, candidates=candidates,
                            vertical=pose_m.vertical, tangential_vertical=0.0, patches=[],
                            tilt=cant if side == "left" else -cant)
+        if vertical_force is None:
+            _check_penetration(side, pose_m.vertical, candidates)
     if settings.normal == "hertz" and compiled:
         solved = hertz_fastsim.solve(
             search, material, settings.mu, settings.element_size,
@@ -183,6 +191,36 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
                                 pose=pose.at_vertical(st["vertical"]),
                                 force_level=level_frame(force, cant), clearance=clearance)
     return out
+
+
+def _check_penetration(side: str, vertical: float, candidates: list[Patch]) -> None:
+    """InputError if a wheel at the prescribed ``vertical`` position [m] overlaps the rail by
+    more than :data:`MAX_PENETRATION` (the rigid overlap of a candidate patch is
+    −(gap0 + vertical)); checked before any patch is solved."""
+    if not candidates:
+        return
+    depth = max(-(p.gap0 + vertical) for p in candidates)
+    if depth > MAX_PENETRATION:
+        raise InputError(
+            f"{side} wheel: the prescribed vertical = {vertical:g} m pushes the wheel "
+            f"{depth * 1e3:.1f} mm into the rail (rigid overlap); at most "
+            f"{MAX_PENETRATION * 1e3:g} mm is allowed: raise vertical by at least "
+            f"{depth - MAX_PENETRATION:.4g} m, or give vertical_force instead")
+
+
+def _check_grid_size(track: Track, jobs, element_size: float) -> None:
+    """InputError if a patch's exact grid (:func:`railti.model.patch_gaps.patch_grid`) would
+    have more than :data:`MAX_GRID_POINTS` elements at ``element_size`` [m]; checked before
+    the grids are allocated."""
+    for pose, p in jobs:
+        g = patch_grid(track, pose, p, element_size)
+        if g.nx * g.ny > MAX_GRID_POINTS:
+            span = math.sqrt(g.nx * g.ny / MAX_GRID_POINTS) * element_size
+            raise InputError(
+                f"contact.element_size = {element_size:g} m gives the patch at wheel y = "
+                f"{p.y_wheel * 1e3:.2f} mm a grid of {g.nx} × {g.ny} = {g.nx * g.ny:.3g} "
+                f"elements, more than {MAX_GRID_POINTS:.0e}: use element_size >= "
+                f"{span:.2g} m")
 
 
 def _load_iteration(track: Track, material: ContactMaterial, settings: ContactSettings,
@@ -408,6 +446,7 @@ def _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads=N
     for k, job in enumerate(jobs):
         wheels.setdefault(job[4], []).append(k)
     new = [k for k, job in enumerate(jobs) if job[4] not in store]
+    _check_grid_size(track, [(jobs[k][0], jobs[k][2]) for k in new], settings.element_size)
     grids = dict(zip(new, gap_grids(track, [(jobs[k][0], jobs[k][2]) for k in new],
                                     settings.element_size, wheel_surface, rail_surface)
                      if new else []))
