@@ -208,15 +208,19 @@ def test_summary_without_evaluated_steps_has_null_maxima():
     lambda sc, tmp: ["--out", str(tmp / "." / sc.name)],                   # another spelling
     lambda sc, tmp: ["--rerun", str(sc)],
     lambda sc, tmp: ["--out", str(tmp / "x.h5"), "--rerun", str(tmp / "x.h5")],  # two outputs
+    lambda sc, tmp: ["--out", str(tmp / "missing" / "x.h5")],              # no such folder
+    lambda sc, tmp: ["--rerun", str(tmp / "missing" / "x.rrd")],
 ])
 def test_outputs_that_would_overwrite_the_scenario_or_each_other_are_refused(tmp_path, capsys,
                                                                              make_args):
     # found by a tester: `--out scenario.toml` replaced the scenario by an HDF5 file and
     # `--out X --rerun X` left a corrupt file after a traceback. Refused before any set-up
-    # (exit 2, one line), and the scenario file is left as it was.
+    # (exit 2, one line), and the scenario file is left as it was. Likewise an output in a
+    # folder that does not exist (was refused only after the set-up).
     path = tmp_path / "scenario.toml"
     path.write_text(SCENARIO, encoding="utf-8")
     assert main(["run", str(path), *make_args(path, tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
-    assert "\n" not in err and ("would replace the input" in err or "are the same file" in err)
+    assert "\n" not in err and ("would replace the input" in err or "are the same file" in err
+                                 or "does not exist" in err)
     assert path.read_text(encoding="utf-8") == SCENARIO and not (tmp_path / "x.h5").exists()

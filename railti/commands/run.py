@@ -15,7 +15,8 @@ pressure, lift-off and derailment flags, wall time and real-time factor.
 --json prints one strict JSON object (no NaN/Infinity). Undefined values are null:
 real_time_factor when no time was simulated (a run stopped at step 0), max_y_over_q,
 max_y_over_q_wheel and max_pressure_pa when no step was evaluated. An output file that is the
-scenario file, or --out and --rerun naming the same file, is refused before any set-up.
+scenario file, --out and --rerun naming the same file, or an output in a missing folder, is
+refused before any set-up.
 """
 
 HELP = "coupled vehicle-track-contact simulation of a scenario (HDF5 / Rerun outputs)"
@@ -37,10 +38,14 @@ def run(args) -> int:
 
     from railti.commands._checks import check_outputs, json_dumps
     from railti.errors import InputError
+    from railti.io.plot_output import check_plot_path
 
     if args.rerun_every is not None and args.rerun_every < 1:
         raise InputError(f"--rerun-every must be >= 1, got {args.rerun_every}")
     check_outputs({"the scenario": args.scenario}, {"--out": args.out, "--rerun": args.rerun})
+    for option, path in (("--out", args.out), ("--rerun", args.rerun)):
+        if path:
+            check_plot_path(path, option)        # the folder exists and is writable
 
     from railti.io.scenario_file import load_scenario
     from railti.model.simulation import Simulation
