@@ -101,3 +101,45 @@ def test_cli_conicity_json(tmp_path, capsys):
     (row,) = out["conicity"]
     assert row["tan_ge_en15302"] == pytest.approx(row["tan_ge_harmonic"], rel=1e-5)
     assert 0.05 < row["tan_ge_harmonic"] < 0.055  # tan γ = 0.05 times the roll factor 1.054
+
+
+@pytest.mark.parametrize("conicity, message", [
+    # step = 1e-8 m ran for minutes without a word (2e6 positions at ~13 ms each)
+    ("lateral_range = 0.01\nstep = 1e-8", r"c.toml: \[conicity\] step: must be >= 1e-05, got 1e-08"),
+    ("lateral_range = 0.02\nstep = 1e-5", r"c.toml: \[conicity\] step: 1e-05 m over lateral_range = "
+                                          r"0.02 m gives 4001 lateral positions; at most 2001"),
+    ("lateral_range = 0.0002\nstep = 1e-3",
+     r"c.toml: \[conicity\] step: 0.001 m must not exceed lateral_range = 0.0002 m"),
+    # amplitudes = [] was accepted (an empty conicity table printed)
+    ("amplitudes = []", r"c.toml: \[conicity\] amplitudes: must list at least one amplitude"),
+    ("amplitudes = [0.003, -0.001]", r"c.toml: \[conicity\] amplitudes: must all be > 0 m"),
+    ("lateral_range = 0.002\nstep = 1e-4", r"c.toml: \[conicity\] amplitudes: amplitude 0.003 m "
+                                           r"exceeds lateral_range = 0.002 m"),
+    # 0.0102 m in steps of 1 mm tabulates to 10 mm: 10.1 mm is outside the table
+    ("lateral_range = 0.0102\nstep = 1e-3\namplitudes = [0.0101]",
+     r"amplitude 0.0101 m exceeds the table's last lateral shift 0.01 m"),
+])
+def test_conicity_case_is_checked_when_read(tmp_path, conicity, message):
+    # the case reader refuses these, naming the file and key, before any geometry is solved
+    from railti.io.wheelset_case import load_wheelset_case
+
+    f = tmp_path / "c.toml"
+    f.write_text("[conicity]\n" + conicity + "\n")
+    with pytest.raises(InputError, match=message):
+        load_wheelset_case(f)
+
+
+def test_conicity_case_limits_are_accepted(tmp_path):
+    # step 1e-5 m with lateral_range 0.01 m is exactly 1000 half-steps (2001 positions), the
+    # amplitude equal to the tabulated range is inside it (0 < amplitude <= lateral[-1])
+    from railti.io.wheelset_case import parse_wheelset_text
+
+    c = parse_wheelset_text("[conicity]\nlateral_range = 0.01\nstep = 1e-5\namplitudes = [0.01]\n")
+    assert (c.conicity.step, c.conicity.amplitudes) == (1e-5, (0.01,))
+
+
+def test_geometry_functions_message_names_the_values(cone):
+    track, _ = cone
+    with pytest.raises(InputError, match=r"lateral_range = 0.001 m and step = 0.002 m must be > 0 "
+                                         r"with step <= lateral_range"):
+        geometry_functions(track, 0.001, 0.002)

@@ -19,7 +19,9 @@ track, one or more positions. All values SI; unknown keys and sections are error
                   or vertical [m] (centre height above the rail tops); speed [m/s];
                   pitch_rate [rad/s] (default V/r0); lateral_velocity [m/s], yaw_rate,
                   roll_rate [rad/s]; wheels = ["left", "right"]
-    [conicity]    (``railti conicity`` only) amplitudes [m], lateral_range [m], wavelength_max
+    [conicity]    (``railti conicity`` only) amplitudes [m] (a non-empty list, each within the
+                  tabulated range), lateral_range [m] (< 0.03), step [m] (1e-5 … 1e-3, at
+                  least lateral_range / 1000)
 """
 
 from __future__ import annotations
@@ -149,6 +151,45 @@ def _position(t: Table, nominal_radius: float) -> PositionCase:
     return pos
 
 
+MIN_CONICITY_STEP = 1e-5       # m
+MAX_CONICITY_HALF_STEPS = 1000  # lateral_range / step: at most 2001 positions (~13 ms each)
+
+
+def _conicity(t: Table) -> ConicityCase:
+    """[conicity]: lateral_range in (0, 0.03) m, step in [1e-5, 1e-3] m with
+    lateral_range / step <= 1000 (the table has 2·round(lateral_range/step) + 1 positions, each
+    a rigid-contact solve of ~13 ms), amplitudes a non-empty list within (0, the tabulated
+    range round(lateral_range/step)·step]."""
+    lateral_range = t.number("lateral_range", 0.010, gt=0.0, lt=0.03,
+                             why="half-width [m] of the tabulated lateral shifts")
+    step = t.number("step", 1e-4, ge=MIN_CONICITY_STEP, le=1e-3,
+                    why="lateral step [m] of the contact-geometry table")
+    if step > lateral_range:
+        raise t.error("step", f"{step:g} m must not exceed lateral_range = {lateral_range:g} m")
+    if lateral_range / step > MAX_CONICITY_HALF_STEPS:
+        raise t.error("step", f"{step:g} m over lateral_range = {lateral_range:g} m gives "
+                              f"{2 * round(lateral_range / step) + 1} lateral positions; at most "
+                              f"{2 * MAX_CONICITY_HALF_STEPS + 1} (step >= lateral_range / "
+                              f"{MAX_CONICITY_HALF_STEPS} = {lateral_range / MAX_CONICITY_HALF_STEPS:g} m)")
+    amplitudes = t.numbers("amplitudes", (0.001, 0.002, 0.003, 0.004, 0.005, 0.006, 0.008))
+    if not amplitudes:
+        raise t.error("amplitudes", "must list at least one amplitude [m], e.g. [0.003]")
+    if any(a <= 0 for a in amplitudes):
+        raise t.error("amplitudes", f"must all be > 0 m, got {list(amplitudes)}")
+    extent = round(lateral_range / step) * step  # the table's last lateral shift
+    too_big = [a for a in amplitudes if a > extent * (1 + 1e-12)]
+    if too_big:
+        if math.isclose(extent, lateral_range, rel_tol=1e-12):
+            what = f"lateral_range = {lateral_range:g} m"
+        else:
+            what = (f"the table's last lateral shift {extent:g} m (lateral_range = "
+                    f"{lateral_range:g} m in steps of {step:g} m)")
+        raise t.error("amplitudes", f"amplitude {too_big[0]:g} m exceeds {what}: give a larger "
+                                    "lateral_range (< 0.03 m) or smaller amplitudes")
+    t.done()
+    return ConicityCase(amplitudes=tuple(amplitudes), lateral_range=lateral_range, step=step)
+
+
 def parse_wheelset_case(data: dict, source: str = "", base: Path = Path("."),
                         text: str = "") -> WheelsetCase:
     top = Table(data, "", source)
@@ -181,14 +222,7 @@ def parse_wheelset_case(data: dict, source: str = "", base: Path = Path("."),
     combine_distance = contact.number("combine_distance", 4.0e-3, ge=0.0, le=0.05)
     contact.done()
     positions = tuple(_position(t, r0) for t in top.tables("position"))
-    con = top.table("conicity")
-    amplitudes = con.numbers("amplitudes", (0.001, 0.002, 0.003, 0.004, 0.005, 0.006, 0.008))
-    if any(a <= 0 for a in amplitudes):
-        raise con.error("amplitudes", "must all be > 0 m")
-    conicity = ConicityCase(amplitudes=tuple(amplitudes),
-                            lateral_range=con.number("lateral_range", 0.010, gt=0.0, lt=0.03),
-                            step=con.number("step", 1e-4, gt=0.0, le=1e-3))
-    con.done()
+    conicity = _conicity(top.table("conicity"))
     top.done()
     case = WheelsetCase(material=material, wheel=wheel, rail=rail, rail_inclination=inclination,
                         gauge=gauge, gauge_height=gauge_height, cant_angle=cant_angle,

@@ -85,7 +85,8 @@ def geometry_functions(track: Track, lateral_range: float = 0.010, step: float =
     """Contact-geometry functions for y in [−range, range] every ``step`` [m]; ``progress``
     (optional) is called with (done, total) after each lateral position."""
     if not (lateral_range > 0 and 0 < step <= lateral_range):
-        raise InputError("lateral_range and step must be > 0 with step <= lateral_range")
+        raise InputError(f"contact-geometry table: lateral_range = {lateral_range!r} m and "
+                         f"step = {step!r} m must be > 0 with step <= lateral_range")
     n = int(round(lateral_range / step))
     ys = np.arange(-n, n + 1) * step
     cols = {k: np.zeros((ys.size, 2)) for k in ("y_wheel", "y_rail", "contact_angle",
