@@ -245,11 +245,12 @@ def contact_case_from_dict(data: dict, *, text: str = "", source: str = "") -> C
     if normal.has("force") == normal.has("approach"):
         raise normal.error("force", "give exactly one of force [N] and approach [m]")
     force = normal.number("force", None, ge=FORCE_LIMITS[0], le=FORCE_LIMITS[1],
-                          why="normal force [N]: 1e8 N is 10 000 t, far beyond small-strain "
-                              "elastic contact")
+                          why="normal force [N], plausible within 1e-6 … 1e8 N: 1e8 N is "
+                              "10 000 t, far beyond small-strain elastic contact")
     approach = normal.number("approach", None, ge=APPROACH_LIMITS[0], le=APPROACH_LIMITS[1],
-                             why="approach of the bodies [m]: 10 mm is far beyond small-strain "
-                                 "elastic contact, 1 nm below any surface roughness")
+                             why="approach of the bodies [m], plausible within 1e-9 … 1e-2 m: 1 nm "
+                                 "is below any surface roughness, 10 mm far beyond "
+                                 "small-strain elastic contact")
     normal.done()
     tangential = _tangential(top)
     top.done()
