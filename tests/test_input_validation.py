@@ -145,3 +145,20 @@ def test_contact_grid_limits_are_accepted():
     case = _contact(grid="nx = 4\nny = 4\nscale = 1.0")
     assert (case.grid.nx, case.grid.ny, case.grid.scale) == (4, 4, (1.0, 1.0))
     assert _contact(grid="scale = [1.0, 10.0]").grid.scale == (1.0, 10.0)
+
+
+def test_hertz_approach_underflow_is_an_input_error():
+    # through the API (the case reader bounds the approach first): δ = 1e-300 m underflowed N
+    # to 0 and p0 = 3N/(2πab) raised ZeroDivisionError; 1e-100 m still solves (N = 1.6e-139 N,
+    # the tester's output), and a normal approach is unaffected (the round trip of solve_force
+    # at 1e5 N returns that force to rounding)
+    from railti.model.contact import hertz
+    from railti.model.materials import ContactMaterial
+
+    steel = ContactMaterial.steel()
+    B = hertz.curvature_B_from_ratio(0.8, 0.5)
+    with pytest.raises(InputError, match=r"Hertz: approach 1e-300 m gives a normal force of 0 N"):
+        hertz.solve_approach(0.8, B, 1e-300, steel)
+    assert hertz.solve_approach(0.8, B, 1e-100, steel).normal_force == pytest.approx(1.594e-139, rel=1e-3)
+    delta = hertz.solve_force(0.8, B, 1e5, steel).approach
+    assert hertz.solve_approach(0.8, B, delta, steel).normal_force == pytest.approx(1e5, rel=1e-12)

@@ -232,7 +232,13 @@ def solve_approach(A: float, B: float, approach: float, material: ContactMateria
     _check_positive("curvature B", B, "1/m")
     _check_positive("approach", approach, "m")
     a1, b1, d1, e = _unit_force(A, B, material)
-    return _solution(A, B, a1, b1, d1, e, (approach / d1) ** 1.5)
+    force = (approach / d1) ** 1.5
+    if not (0.0 < force < math.inf) or not (0.0 < force ** (2.0 / 3.0) * a1 * b1 < math.inf):
+        # δ = 1e-300 m underflows N (and a·b) to 0: a ZeroDivisionError in p0 otherwise
+        raise InputError(f"Hertz: approach {approach:g} m gives a normal force of {force:g} N, "
+                         "outside what floating point can solve (give an approach of a real "
+                         "contact, e.g. 1e-9 … 1e-2 m)")
+    return _solution(A, B, a1, b1, d1, e, force)
 
 
 def curvatures_from_axes(a: float, b: float, normal_force: float,
