@@ -106,15 +106,15 @@ def test_cli_conicity_json(tmp_path, capsys):
 @pytest.mark.parametrize("conicity, message", [
     # step = 1e-8 m ran for minutes without a word (2e6 positions at ~13 ms each)
     ("lateral_range = 0.01\nstep = 1e-8", r"c.toml: \[conicity\] step: must be >= 1e-05, got 1e-08"),
-    ("lateral_range = 0.02\nstep = 1e-5", r"c.toml: \[conicity\] step: 1e-05 m over lateral_range = "
-                                          r"0.02 m gives 4001 lateral positions; at most 2001"),
+    ("lateral_range = 0.02\nstep = 1e-5", (r"c.toml: \[conicity\] step: 1e-05 m over lateral_range = "
+                                           r"0.02 m gives 4001 lateral positions; at most 2001")),
     ("lateral_range = 0.0002\nstep = 1e-3",
      r"c.toml: \[conicity\] step: 0.001 m must not exceed lateral_range = 0.0002 m"),
     # amplitudes = [] was accepted (an empty conicity table printed)
     ("amplitudes = []", r"c.toml: \[conicity\] amplitudes: must list at least one amplitude"),
     ("amplitudes = [0.003, -0.001]", r"c.toml: \[conicity\] amplitudes: must all be > 0 m"),
-    ("lateral_range = 0.002\nstep = 1e-4", r"c.toml: \[conicity\] amplitudes: amplitude 0.003 m "
-                                           r"exceeds lateral_range = 0.002 m"),
+    ("lateral_range = 0.002\nstep = 1e-4", (r"c.toml: \[conicity\] amplitudes: amplitude 0.003 m "
+                                            r"exceeds lateral_range = 0.002 m")),
     # 0.0102 m in steps of 1 mm tabulates to 10 mm: 10.1 mm is outside the table
     ("lateral_range = 0.0102\nstep = 1e-3\namplitudes = [0.0101]",
      r"amplitude 0.0101 m exceeds the table's last lateral shift 0.01 m"),

@@ -60,8 +60,8 @@ MAX_CANT = 0.2             # rad (11°; real tracks stay below ~0.12 rad, 180 mm
 # refuses more too (railti.model.wheel_rail.solve_vertical, kernels.hertz_fastsim TOO_DEEP)
 MAX_PENETRATION = 0.02
 # elements of one patch's exact (NORM/TANG) grid at most (the default 0.2 mm grid of the
-# centred benchmark patch at 10 kN has 52 × 121 = 6292; 1.1e-6 m asked for ~1e8 and failed allocating 4.4 GiB); a finer
-# grid is refused before it is allocated
+# centred benchmark patch at 10 kN has 52 × 121 = 6292; 1.1e-6 m asked for ~1e8 and failed
+# allocating 4.4 GiB); a finer grid is refused before it is allocated
 MAX_GRID_POINTS = 1_000_000
 
 
