@@ -59,7 +59,8 @@ def test_substeps_limits_agree():
 
 
 def test_mu_is_read_once_and_checked_for_exact_wheelsets():
-    # mu = 0 is a valid friction coefficient for a tabulated run, not with exact wheelsets
+    # mu = 0 is refused for every run (the scenario reader); with exact wheelsets its message
+    # says that TANG needs friction
     assert _parse("mu = 0.25").mu == 0.25
     with pytest.raises(InputError, match=r"\[contact\] mu.*TANG needs friction"):
         _parse("mu = 0.0")
