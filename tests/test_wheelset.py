@@ -532,7 +532,7 @@ def test_prescribed_vertical_deeper_than_20_mm_is_refused(track, normal):
 
 def test_exact_grid_too_fine_is_refused_before_allocation(track):
     # element_size 1.1e-6 m made NORM allocate 4.4 GiB (MemoryError traceback); at 2e-6 m the
-    # benchmark patch's grid has ~3e7 elements, beyond wheelset_forces.MAX_GRID_POINTS (1e6):
+    # benchmark patch's grid has ~3e7 elements, beyond patch_gaps.MAX_GRID_POINTS (1e6):
     # an InputError naming element_size and the element size that would fit.
     from railti.errors import InputError
 

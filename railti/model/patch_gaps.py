@@ -11,10 +11,16 @@ import weakref
 
 import numpy as np
 
-from railti.errors import SolverError
+from railti.errors import InputError, SolverError
 from railti.model.contact.grid import Grid
 from railti.model.surfaces import RailSurface, WheelSurface, kernel_tables
 from railti.model.wheel_rail import Patch, Pose, Track, kernel_row
+
+
+# elements of one patch's grid at most (the default 0.2 mm grid of the centred Manchester
+# patch at 10 kN has 52 × 121 = 6292; 1.1e-6 m asked for ~1e8 and failed allocating 4.4 GiB):
+# a finer grid is refused before anything is allocated
+MAX_GRID_POINTS = 1_000_000
 
 
 def patch_grid(track: Track, pose: Pose, p: Patch, element_size: float) -> Grid:
@@ -43,6 +49,13 @@ def gap_grids(track: Track, jobs, element_size: float,
     from railti.kernels import gap as kgap
 
     grids = [patch_grid(track, pose, p, element_size) for pose, p in jobs]
+    for (_pose, p), g in zip(jobs, grids):
+        if g.nx * g.ny > MAX_GRID_POINTS:
+            fits = math.sqrt(g.nx * g.ny / MAX_GRID_POINTS) * element_size
+            raise InputError(
+                f"contact.element_size = {element_size:g} m gives the patch at wheel y = "
+                f"{p.y_wheel * 1e3:.2f} mm a grid of {g.nx} × {g.ny} = {g.nx * g.ny:.3g} "
+                f"elements, more than {MAX_GRID_POINTS:.0e}: use element_size >= {fits:.2g} m")
     params = np.empty((len(jobs), kgap.N_PARAMS))
     box = [np.inf, -np.inf, np.inf, -np.inf]
     for k, ((pose, p), g) in enumerate(zip(jobs, grids)):

@@ -42,7 +42,7 @@ from railti.errors import InputError, SolverError
 from railti.model import hertz_fastsim
 from railti.model.contact import fastsim, hertz
 from railti.model.materials import ContactMaterial
-from railti.model.patch_gaps import gap_grids, patch_grid
+from railti.model.patch_gaps import gap_grids
 from railti.model.surfaces import RailSurface, WheelSurface
 from railti.model.wheel_rail import (ContactSearch, Motion, Patch, Pose, Track,
                                      hertz_stiffness, solve_vertical,
@@ -59,10 +59,6 @@ MAX_CANT = 0.2             # rad (11°; real tracks stay below ~0.12 rad, 180 mm
 # deepest rigid overlap of a wheel at a prescribed vertical position [m]: the load solve
 # refuses more too (railti.model.wheel_rail.solve_vertical, kernels.hertz_fastsim TOO_DEEP)
 MAX_PENETRATION = 0.02
-# elements of one patch's exact (NORM/TANG) grid at most (the default 0.2 mm grid of the
-# centred benchmark patch at 10 kN has 52 × 121 = 6292; 1.1e-6 m asked for ~1e8 and failed
-# allocating 4.4 GiB); a finer grid is refused before it is allocated
-MAX_GRID_POINTS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -207,21 +203,6 @@ def _check_penetration(side: str, vertical: float, candidates: list[Patch]) -> N
             f"{depth * 1e3:.1f} mm into the rail (rigid overlap); at most "
             f"{MAX_PENETRATION * 1e3:g} mm is allowed: raise vertical by at least "
             f"{depth - MAX_PENETRATION:.4g} m, or give vertical_force instead")
-
-
-def _check_grid_size(track: Track, jobs, element_size: float) -> None:
-    """InputError if a patch's exact grid (:func:`railti.model.patch_gaps.patch_grid`) would
-    have more than :data:`MAX_GRID_POINTS` elements at ``element_size`` [m]; checked before
-    the grids are allocated."""
-    for pose, p in jobs:
-        g = patch_grid(track, pose, p, element_size)
-        if g.nx * g.ny > MAX_GRID_POINTS:
-            span = math.sqrt(g.nx * g.ny / MAX_GRID_POINTS) * element_size
-            raise InputError(
-                f"contact.element_size = {element_size:g} m gives the patch at wheel y = "
-                f"{p.y_wheel * 1e3:.2f} mm a grid of {g.nx} × {g.ny} = {g.nx * g.ny:.3g} "
-                f"elements, more than {MAX_GRID_POINTS:.0e}: use element_size >= "
-                f"{span:.2g} m")
 
 
 def _load_iteration(track: Track, material: ContactMaterial, settings: ContactSettings,
@@ -447,7 +428,6 @@ def _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads=N
     for k, job in enumerate(jobs):
         wheels.setdefault(job[4], []).append(k)
     new = [k for k, job in enumerate(jobs) if job[4] not in store]
-    _check_grid_size(track, [(jobs[k][0], jobs[k][2]) for k in new], settings.element_size)
     grids = dict(zip(new, gap_grids(track, [(jobs[k][0], jobs[k][2]) for k in new],
                                     settings.element_size, wheel_surface, rail_surface)
                      if new else []))
