@@ -17,7 +17,7 @@ from railti.model.materials import ContactMaterial
 from railti.model.wheel_rail import ContactSearch, Motion, Patch, hertz_stiffness, \
     wheelset_velocities
 
-_SLOPE_STEP = 1e-3  # relative load step of FASTSIM's dF_s/dN (as wheelset_forces._fastsim)
+SLOPE_STEP = 1e-3  # relative load step of FASTSIM's dF_s/dN (also wheelset_forces._fastsim's)
 
 
 def solve(search: ContactSearch, material: ContactMaterial, mu: float, element_size: float,
@@ -52,7 +52,7 @@ def solve(search: ContactSearch, material: ContactMaterial, mu: float, element_s
         velocity, omega = wheelset_velocities(search.track, pose, motion)
         state[j] = (verticals[j], -1.0 if load is None else load, tilts[j],
                     len(search.candidates[j]), *velocity, *omega)
-    settings = np.array([mu, element_size, solves, tolerance, _SLOPE_STEP])
+    settings = np.array([mu, element_size, solves, tolerance, SLOPE_STEP])
     rows, forces, result = k.solve(*search._arrays, search._cand, unit, state, settings)
     for j in range(J):  # the first wheel's error; a load missed after all solves: all wheels'
         _raise_for(int(result[j, 2]), result[j, 3], rows[j], search.candidates[j], load)

@@ -371,9 +371,6 @@ def _hertz(p: Patch, material: ContactMaterial, target: float | None) -> None:
     p.pmax = 3.0 * p.normal_force / (2.0 * math.pi * p.a * p.b)
 
 
-_SLOPE_STEP = 1e-3  # relative load step of FASTSIM's dF_s/dN
-
-
 def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactSettings,
              slopes: bool = False) -> None:
     """FASTSIM on the given patches (all wheels) in one launch, strips of the element size on
@@ -384,7 +381,7 @@ def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactS
     d = settings.element_size
     nx = [min(max(math.ceil(2 * p.a / d), 8), 400) for p in patches]  # strips of the element
     ny = [min(max(math.ceil(2 * p.b / d), 8), 400) for p in patches]  # size, per patch
-    scales = (1.0, 1.0 + _SLOPE_STEP) if slopes else (1.0,)
+    scales = (1.0, 1.0 + hertz_fastsim.SLOPE_STEP) if slopes else (1.0,)
     grow = [f ** (1.0 / 3.0) for f in scales]
     totals = fastsim.solve_batch([p.a * g for g in grow for p in patches],
                                  [p.b * g for g in grow for p in patches],
@@ -395,7 +392,7 @@ def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactS
                                  ny=ny * len(scales))
     if slopes:
         for p, base, more in zip(patches, totals[:len(patches)], totals[len(patches):]):
-            p.fs_slope = float(more[1] - base[1]) / (_SLOPE_STEP * p.normal_force)
+            p.fs_slope = float(more[1] - base[1]) / (hertz_fastsim.SLOPE_STEP * p.normal_force)
     for p, (fx, fy, mz, _power, n_con, n_adh), nx_p, ny_p in zip(patches, totals, nx, ny):
         p.fx, p.fs, p.mn = float(fx), float(fy), float(mz)
         # element counts on the case's element size, as CONTACT counts them
