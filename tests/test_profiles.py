@@ -217,3 +217,16 @@ def test_profile_may_turn_back_on_a_steep_undercut_face(tmp_path):
     assert read_simpack(_simpack_rail(tmp_path, "v.prr", points=pts[::-1])).y.size == len(pts)
     for name in ("MBench_S1002_v3.prw", "MBench_UIC60_v3.prr", "uic60_true.prr"):
         assert read_simpack(data_path(name)).y.size > 300
+
+
+def test_profile_may_turn_back_under_a_lip_and_round_its_end(tmp_path):
+    # A worn rail's field-side lip: up its steep outer face (63°), back along its flat
+    # underside (a turn next to a steep chord), down the field face; and a head outline that
+    # wraps round its outermost point onto a 1:4 fishing surface (a turn at the largest y, both
+    # chords flat). Both are outlines the visible envelope handles: accepted.
+    lip = [(-10.0, 2.0), (-6.0, 0.6), (0.0, 0.0), (6.0, 0.6), (10.0, 2.0), (11.0, 4.0),
+           (10.2, 4.3), (10.1, 8.0)]
+    assert read_simpack(_simpack_rail(tmp_path, "lip.prr", points=lip)).y.size == len(lip)
+    fishing = [(-10.0, 2.0), (-6.0, 0.6), (0.0, 0.0), (6.0, 0.6), (10.0, 2.0), (12.0, 2.5),
+               (8.0, 3.5)]
+    assert read_simpack(_simpack_rail(tmp_path, "fish.prr", points=fishing)).y.size == len(fishing)

@@ -386,3 +386,20 @@ def test_coarse_grid_start_changes_only_the_path(case, monkeypatch):
     np.testing.assert_allclose(coarse.px, plain.px, atol=1e-6 * scale)
     np.testing.assert_allclose(coarse.py, plain.py, atol=1e-6 * scale)
     assert coarse.iterations <= plain.iterations
+
+
+def test_no_coarse_start_with_static_above_kinetic_friction(monkeypatch):
+    # With μ_s > μ_k the steady problem has more than one solution and which one a solve
+    # reaches depends on its start (a reviewer found Fy 1.581e3 / 1.577e3 N and 73 / 61 adhesion
+    # elements with and without the coarse start): the coarse start is skipped there, so the
+    # result is exactly the plain start's, whatever the window size.
+    from railti.model.contact import tang
+
+    _hz, normal = _hertz_normal(1.0, 48)
+    assert min(tang._Window.around(normal.grid, normal.contact).grid.shape) >= tang._COARSE_MIN
+    friction = Friction(0.5, 0.25)
+    first = solve_steady(normal, STEEL, friction, (1e-3, 3e-4, 0.5))
+    monkeypatch.setattr(tang, "_COARSE_MIN", 10 ** 9)
+    plain = solve_steady(normal, STEEL, friction, (1e-3, 3e-4, 0.5))
+    np.testing.assert_array_equal(first.px, plain.px)
+    np.testing.assert_array_equal(first.adhesion, plain.adhesion)

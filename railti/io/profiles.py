@@ -83,12 +83,15 @@ TURN_BACK_MIN_ANGLE = math.radians(45.0)
 
 
 def _check_monotonic(y: np.ndarray, z: np.ndarray, path: Path) -> None:
-    """Refuse a profile whose y turns back (changes direction) on a chord flatter than
-    :data:`TURN_BACK_MIN_ANGLE` (45°) from the horizontal: points out of order, a zigzag.
+    """Refuse a profile whose y turns back (changes direction) between two chords both
+    flatter than :data:`TURN_BACK_MIN_ANGLE` (45°) from the horizontal: points out of order,
+    a zigzag on a running surface.
 
     y, z [m], shape (n,), in file order (either direction). Chords with dy = 0 (vertical
-    faces) carry no direction and are skipped; a turn between two chords both steeper than 45°
-    (an undercut face) is allowed. Raises InputError naming the point numbers (1-based, in the
+    faces) carry no direction and are skipped; a turn next to a steep chord (an undercut face,
+    the underside of a worn rail's lip, a fishing surface below a side face) is allowed, and so
+    is a turn at the profile's outermost y (the outline wrapping round its end); the profile's
+    visible envelope (railti.model.profiles) then hides what lies under it. Raises InputError naming the point numbers (1-based, in the
     order after the file's processing flags) and their y [mm].
     """
     dy, dz = np.diff(y), np.diff(z)
@@ -98,16 +101,20 @@ def _check_monotonic(y: np.ndarray, z: np.ndarray, path: Path) -> None:
     sign = np.sign(dy[moving])
     turns = np.flatnonzero(sign[1:] != sign[:-1])
     steep = np.arctan2(np.abs(dz), np.abs(dy)) >= TURN_BACK_MIN_ANGLE
+    y_lo, y_hi = y.min(), y.max()
     for t in turns:
         before, after = moving[t], moving[t + 1]
-        if not (steep[before] and steep[after]):
+        at = y[after]  # the turning point
+        if at in (y_lo, y_hi):
+            continue  # the profile wraps round its end (a worn rail's lip, a fishing surface)
+        if not (steep[before] or steep[after]):
             k = after  # the chord from point k to k + 1 (0-based) runs backwards
             raise InputError(
                 f"{path}: y is not monotonic: it turns back between points {k + 1} and "
-                f"{k + 2} (y = {y[k] * 1e3:.4g} mm, {y[k + 1] * 1e3:.4g} mm) on a part "
+                f"{k + 2} (y = {y[k] * 1e3:.6g} mm, {y[k + 1] * 1e3:.6g} mm) between parts "
                 f"flatter than {math.degrees(TURN_BACK_MIN_ANGLE):.0f}°; the points must "
-                "run in one direction of y (they may turn back only on a steep face such as "
-                "an undercut gauge face or a flange back)")
+                "run in one direction of y (they may turn back only next to a steep face such "
+                "as an undercut gauge face, a flange back or a lip)")
 
 
 # -- SIMPACK -------------------------------------------------------------------------------

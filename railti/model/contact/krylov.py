@@ -37,8 +37,10 @@ def gmres(matvec, b: np.ndarray, precond=None, *, rtol: float = 1e-8, restart: i
           max_restarts: int = 20, x0: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """Solve J x = b with J given by ``matvec``; M ≈ J⁻¹ by ``precond`` (right preconditioning).
 
-    Stops when |b − J x| ≤ rtol |b| (the residual of the Arnoldi relation, equal to the true
-    one up to rounding) or after max_restarts cycles. Returns (x, number of mat-vecs); the
+    Stops when |b − J x| ≤ rtol |b| by the residual of the Arnoldi relation (the Givens
+    estimate: the true residual while the basis stays orthogonal, which the second
+    Gram–Schmidt pass keeps only where it runs; not checked by a closing mat-vec) or after
+    max_restarts cycles. Returns (x, number of mat-vecs); the
     caller checks the outcome on the nonlinear residual, so a cycle that stalls is not an
     error here.
     """

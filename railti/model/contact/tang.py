@@ -274,7 +274,7 @@ def _check_creepage(creepage):
 #: solution of the same problem on the grid of 2 × 2 elements (to :data:`_COARSE_TOL`), which
 #: places most of the slip area: the Newton steps of the partition search run where they are
 #: cheap (Hertz, ξ = 1e-3: 64² 8 → 6 fine steps, 128² 12 → 7; at 48² the coarse solve costs
-#: about what it saves, below it more)
+#: about what it saves, below it more); only with μ_s = μ_k (a unique solution)
 _COARSE_MIN = 40
 _COARSE_TOL = 1e-3  # (1e-2 to 1e-4 gave the same fine steps)
 
@@ -336,7 +336,9 @@ def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage
     W = window.cut(_rigid_slip(grid, creepage, spin_field, dq)) * dq \
         + from_normal(window.cut(normal.pressure))
     start = None
-    if min(window.grid.shape) >= _COARSE_MIN:
+    # with μ_s > μ_k the problem has more than one solution (which one is reached depends on
+    # the path): no coarse start there, the solution stays that of the plain start
+    if min(window.grid.shape) >= _COARSE_MIN and friction.static == friction.kinetic:
         def start():
             return _coarse_start(window.grid, window.cut(normal.contact), window.cut(normal.pressure),
                                  material, friction, creepage,
