@@ -4,6 +4,7 @@ Found in review: each of these printed a traceback (or failed only after the who
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -46,6 +47,16 @@ def test_unwritable_outputs_fail_before_solving(tmp_path, args):
     args = [a.format(missing=tmp_path / "missing") for a in args]
     res = run(*args)
     assert res.returncode == 2 and "does not exist" in res.stderr and one_line(res)
+
+
+@pytest.mark.parametrize("args", [["wheelset", "--rerun", "{folder}"],
+                                  ["contact", "{cases}/cattaneo.toml", "--out", "{folder}"]])
+def test_outputs_naming_a_folder_fail_before_solving(tmp_path, args):
+    # was: the solve ran, then "cannot create HDF5 file … Is a directory"
+    cases = Path(__file__).resolve().parents[1] / "railti" / "data" / "cases"
+    args = [a.format(folder=tmp_path, cases=cases) for a in args]
+    res = run(*args)
+    assert res.returncode == 2 and "is a folder" in res.stderr and one_line(res), res.stderr
 
 
 RECEPTANCE_ONE_FREQUENCY = "[receptance]\nfrequencies = [100.0]\n"   # one harmonic solve, ~0.1 s

@@ -149,9 +149,9 @@ def test_contact_grid_limits_are_accepted():
 
 def test_hertz_approach_underflow_is_an_input_error():
     # through the API (the case reader bounds the approach first): δ = 1e-300 m underflowed N
-    # to 0 and p0 = 3N/(2πab) raised ZeroDivisionError; 1e-100 m still solves (N = 1.6e-139 N,
-    # the tester's output), and a normal approach is unaffected (the round trip of solve_force
-    # at 1e5 N returns that force to rounding)
+    # to 0 and p0 = 3N/(2πab) raised ZeroDivisionError; 1e-100 m still solves, with the force
+    # Hertz's N ∝ δ^(3/2) gives from the approach δ1 at 1 N (solve_force), and a normal
+    # approach is unaffected (the round trip of solve_force at 1e5 N returns that force)
     from railti.model.contact import hertz
     from railti.model.materials import ContactMaterial
 
@@ -159,6 +159,8 @@ def test_hertz_approach_underflow_is_an_input_error():
     B = hertz.curvature_B_from_ratio(0.8, 0.5)
     with pytest.raises(InputError, match=r"Hertz: approach 1e-300 m gives a normal force of 0 N"):
         hertz.solve_approach(0.8, B, 1e-300, steel)
-    assert hertz.solve_approach(0.8, B, 1e-100, steel).normal_force == pytest.approx(1.594e-139, rel=1e-3)
+    unit = hertz.solve_force(0.8, B, 1.0, steel).approach
+    assert hertz.solve_approach(0.8, B, 1e-100, steel).normal_force == pytest.approx(
+        (1e-100 / unit) ** 1.5, rel=1e-12)
     delta = hertz.solve_force(0.8, B, 1e5, steel).approach
     assert hertz.solve_approach(0.8, B, delta, steel).normal_force == pytest.approx(1e5, rel=1e-12)

@@ -48,7 +48,7 @@ def run(args) -> int:
 
     from railti.commands._checks import check_outputs, json_dumps
     from railti.errors import InputError
-    from railti.io.contact_case import load_contact_case
+    from railti.io.contact_case import GRID_METHODS, load_contact_case
     from railti.io.plot_output import check_plot_path
     from railti.model.contact.single import solve_case
 
@@ -88,9 +88,6 @@ def run(args) -> int:
             if written:
                 print(f"written: {written}")
     return 0
-
-
-GRID_METHODS = ("fastsim", "exact")     # the methods whose result has pressure/traction grids
 
 
 def check_finite(result) -> None:

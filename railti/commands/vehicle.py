@@ -16,8 +16,6 @@ NaN/Infinity); radius_m is null on tangent track, critical_speed_m_s and
 hunting_frequency_Hz null when no critical speed lies below --v-max.
 """
 
-SPEED_LIMIT = 150.0      # m/s, as [vehicle] speed of a scenario (railti.io.scenario_file)
-MIN_RADIUS = 50.0        # m, as railti.model.vehicle_analysis.circular_path
 V_MIN_SEARCH = 10.0      # m/s, the first speed of the critical-speed scan
 
 HELP = "vehicle on coned wheels: wheel loads, steady curving, linear critical speed"
@@ -94,6 +92,8 @@ def check_arguments(args) -> None:
     import math
 
     from railti.errors import InputError
+    from railti.io.scenario_file import MAX_SPEED as SPEED_LIMIT
+    from railti.model.vehicle_analysis import MIN_RADIUS
 
     def need(ok: bool, option: str, value: float, what: str) -> None:
         if not ok:

@@ -44,7 +44,7 @@ FORCE_LIMITS = (1.0e-6, 1.0e8)        # N
 SCALE_LIMITS = (1.0, 10.0)            # grid half-widths over the Hertz semi-axes
 GRID_MIN = 4                          # elements along x and along y
 METHODS = ("linear", "vermeulen-johnson", "shen-hedrick-elkins", "fastsim", "exact")
-GRID_METHODS = ("fastsim", "exact")
+GRID_METHODS = ("fastsim", "exact")    # the methods whose result has pressure/traction grids
 
 
 @dataclass(frozen=True)

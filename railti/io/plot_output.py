@@ -11,8 +11,11 @@ from railti.errors import InputError
 
 
 def check_plot_path(path: str | Path, option: str = "--plot") -> Path:
-    """Fail early, before any solving, when the output file cannot be written."""
+    """Fail early, before any solving, when the output file cannot be written (a folder, a
+    folder that does not exist or is not writable)."""
     path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{option} {path} is a folder; give a file name")
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise InputError(f"{option} {path}: folder {folder} does not exist")

@@ -121,6 +121,8 @@ class Scenario:
         return max(int(round(self.duration / self.run.time_step)), 1)
 
 
+MAX_SPEED = 150.0  # m/s, the fastest [vehicle] speed of a scenario
+
 def default_scenario_path() -> Path:
     return Path(str(resources.files("railti") / "data" / "scenarios" / DEFAULT_SCENARIO))
 
@@ -243,7 +245,7 @@ def parse_scenario(data: dict, source: str = "<scenario>", base: Path = Path("."
     vfile = vt.string("file", None)
     if vfile is not None and not Path(vfile).is_absolute():
         vfile = str(base / vfile)
-    speed = vt.number("speed", gt=0.0, le=150.0, why="running speed [m/s]")
+    speed = vt.number("speed", gt=0.0, le=MAX_SPEED, why="running speed [m/s]")
     vt.done()
     layout = load_vehicle(vfile)
 

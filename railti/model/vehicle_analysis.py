@@ -39,6 +39,8 @@ class Equilibrium:
     traction_torque: float
 
 
+MIN_RADIUS = 50.0  # m, the tightest curve of circular_path
+
 def circular_path(radius: float | None, cant: float) -> CircularPath:
     """Path of radius R [m] (None or inf: tangent track; R > 0 turns left) and cant height h [m]."""
     if cant < 0.0 or cant >= CANT_BASE:
@@ -47,8 +49,8 @@ def circular_path(radius: float | None, cant: float) -> CircularPath:
         if cant:
             raise InputError("a cant needs a curve radius")
         return CircularPath()
-    if abs(radius) < 50.0:
-        raise InputError(f"curve radius must be at least 50 m, got {radius:g}")
+    if abs(radius) < MIN_RADIUS:
+        raise InputError(f"curve radius must be at least {MIN_RADIUS:g} m, got {radius:g}")
     return CircularPath(1.0 / radius, np.arcsin(cant / CANT_BASE))
 
 
