@@ -65,3 +65,15 @@ def cases() -> list[dict]:
     inputs = _inputs()
     assert len(inputs) == len(results) == 21
     return [dict(inp, ref=res) for inp, res in zip(inputs, results)]
+
+
+def track():
+    """The benchmark's track: MBench S1002 wheel on MBench UIC60 rail (the profiles shipped as
+    package data), railti's default gauge and wheelset geometry."""
+    from railti.io.profiles import data_path, read_simpack
+    from railti.model.profiles import Profile
+    from railti.model.wheel_rail import Track
+
+    w = read_simpack(data_path("MBench_S1002_v3.prw"))
+    r = read_simpack(data_path("MBench_UIC60_v3.prr"))
+    return Track(wheel=Profile(w.y, w.z, "wheel"), rail=Profile(r.y, r.z, "rail"))

@@ -5,6 +5,7 @@ vectorised, each slice cold-started), on the Manchester S1002 / UIC60 1:40 pair.
 import numpy as np
 import pytest
 
+import mbench_ref
 from railti.io.profiles import data_path, read_simpack
 from railti.model import wheel_rail as wr
 from railti.model.profiles import Profile
@@ -18,9 +19,7 @@ POSES = [wr.Pose(lat, 0.0, roll, yaw) for lat in (-0.01, -0.005, 0.0, 0.0045, 0.
 
 @pytest.fixture(scope="module")
 def track():
-    w = read_simpack(data_path("MBench_S1002_v3.prw"))
-    r = read_simpack(data_path("MBench_UIC60_v3.prr"))
-    return wr.Track(wheel=Profile(w.y, w.z, "wheel"), rail=Profile(r.y, r.z, "rail"))
+    return mbench_ref.track()
 
 
 @pytest.fixture(scope="module")
@@ -237,7 +236,6 @@ def test_more_points_than_the_kernel_keeps_is_a_solver_error(track):
     # the NumPy reference finds, rather than drop points silently.
     from railti.errors import SolverError
     from railti.kernels.contact_search import MAX_FOUND
-    from railti.model.profiles import Profile
 
     r = read_simpack(data_path("MBench_UIC60_v3.prr"))
     head = np.abs(r.y) < 0.02

@@ -7,12 +7,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+import mbench_ref
 from railti.errors import SolverError
-from railti.io.profiles import read_simpack
 from railti.kernels import gap as kgap
 from railti.kernels import gap_reference as ref
 from railti.model.materials import ContactMaterial, Material
-from railti.io.profiles import data_path
 from railti.model.patch_gaps import checked_gap
 from railti.model.profiles import Profile
 from railti.model.surfaces import Corrugation, Harmonic, RailSurface, WheelSurface, kernel_tables
@@ -24,9 +23,7 @@ MATERIAL = ContactMaterial.of(STEEL, STEEL)
 
 @pytest.fixture(scope="module")
 def track():
-    w = read_simpack(data_path("MBench_S1002_v3.prw"))
-    r = read_simpack(data_path("MBench_UIC60_v3.prr"))
-    return Track(wheel=Profile(w.y, w.z, "wheel"), rail=Profile(r.y, r.z, "rail"))
+    return mbench_ref.track()
 
 
 def _loaded(track, lateral, yaw, roll=0.0):

@@ -13,12 +13,11 @@ effect (the load tolerance is 1e-4); element counts, patch counts and solve coun
 import numpy as np
 import pytest
 
+import mbench_ref
 from railti.errors import InputError, SolverError
-from railti.io.profiles import data_path, read_simpack
 from railti.model import hertz_fastsim
 from railti.model.materials import ContactMaterial, Material
-from railti.model.profiles import Profile
-from railti.model.wheel_rail import ContactSearch, Motion, Pose, Track
+from railti.model.wheel_rail import ContactSearch, Motion, Pose
 from railti.model.wheelset_forces import ContactSettings, solve_wheelset
 
 STEEL = Material.from_G_nu(8.2e10, 0.28)
@@ -31,9 +30,7 @@ FIELDS = ("normal_force", "fx", "fs", "mn", "a", "b", "pmax", "penetration", "co
 
 @pytest.fixture(scope="module")
 def track():
-    w = read_simpack(data_path("MBench_S1002_v3.prw"))
-    r = read_simpack(data_path("MBench_UIC60_v3.prr"))
-    return Track(wheel=Profile(w.y, w.z, "wheel"), rail=Profile(r.y, r.z, "rail"))
+    return mbench_ref.track()
 
 
 def _same(compiled, reference):

@@ -10,11 +10,9 @@ import math
 import numpy as np
 import pytest
 
+import mbench_ref
 from mbench_ref import cases
-from railti.io.profiles import read_simpack
 from railti.model.materials import ContactMaterial, Material
-from railti.io.profiles import data_path
-from railti.model.profiles import Profile
 from railti.model.wheel_rail import (Motion, Pose, Track, combine, patch_creepage,
                                      search_contacts, solve_vertical)
 from dataclasses import replace
@@ -26,9 +24,7 @@ MATERIAL = ContactMaterial.of(STEEL, STEEL)
 
 @pytest.fixture(scope="module")
 def track():
-    w = read_simpack(data_path("MBench_S1002_v3.prw"))
-    r = read_simpack(data_path("MBench_UIC60_v3.prr"))
-    return Track(wheel=Profile(w.y, w.z, "wheel"), rail=Profile(r.y, r.z, "rail"))
+    return mbench_ref.track()
 
 
 def _rigid_patch(track, case):
@@ -510,7 +506,7 @@ def test_pose_at_vertical_keeps_its_rotation():
 def test_prescribed_vertical_deeper_than_20_mm_is_refused(track, normal):
     # The tester's vertical = 0.3 m (160 mm of rigid overlap) was solved into FN = 6e9 N. The
     # position where the wheel carries 1 N (Hertz approach ~0.1 µm) lowered by 25 mm overlaps
-    # by 25.0 mm (to 1 µm), beyond wheelset_forces.MAX_PENETRATION (20 mm, the load solve's
+    # by 25.0 mm (to 1 µm), beyond wheel_rail.MAX_PENETRATION (20 mm, the load solve's
     # own limit): an InputError naming the vertical value and the overlap, for the Hertz and
     # the exact normal solver alike, before any patch is solved. 19 mm is still solved.
     from railti.errors import InputError

@@ -61,11 +61,11 @@ OK = 0
 NO_NORMAL_LOAD = 1   # detail: T [N], the tangential forces carry the whole load
 STEEP_NORMAL = 2     # detail: the largest |γ + φ| [rad] of the candidates
 NOT_CONVERGED_VERTICAL = 3
-TOO_DEEP = 4         # detail: depth [m] (> 20 mm)
+TOO_DEEP = 4         # detail: depth [m] (> MAX_DEPTH)
 NOT_HERTZIAN = 5     # detail: patch index
 NO_LOCUS = 6         # detail: patch index
 NOT_CONVERGED_LOAD = 7
-MAX_DEPTH = 0.02     # m
+MAX_DEPTH = 0.02     # m (railti.model.wheel_rail.MAX_PENETRATION: the Python iteration's)
 # the columns the kernel reads of a patch row (contact_search.PATCH)
 _CAND, _PEN, _ANGLE, _XI, _SPEED, _OK = (PATCH.index(name) for name in (
     "candidate", "penetration", "contact_angle", "xi", "speed", "ok"))

@@ -97,7 +97,8 @@ def _raise_for(status: int, detail: float, rows: np.ndarray, candidates: list[Pa
     if status == k.NOT_CONVERGED_VERTICAL:
         raise SolverError(f"vertical position for {load:g} N did not converge (Newton)")
     if status == k.TOO_DEEP:
-        raise SolverError(f"vertical load {load:g} N needs more than 20 mm penetration")
+        raise SolverError(f"vertical load {load:g} N needs more than {k.MAX_DEPTH * 1e3:g} mm "
+                          "penetration")
     row = dict(zip(PATCH, rows[int(detail)].tolist()))  # the patch the status names
     if status == k.NO_LOCUS:
         raise SolverError(f"no contact locus point at the reference slice y_w = "

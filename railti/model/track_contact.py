@@ -544,22 +544,32 @@ class TabulatedContact:
 
         pk, approach = g.pk, g.approach
         in_contact = approach > 0.0
-        on = in_contact.reshape(-1).nonzero()[0]
-        if on.size:
-            flat = pk.reshape(-1, 14)
-            rows = flat.take(on, axis=0)
-            flat[on, 7:10] = self._tangential(rows[:, 0], rows[:, 1], rows[:, 13], rows[:, 4:7], V)
+        self._tangential_in_contact(pk, in_contact, V)
         t3 = time.perf_counter()
 
         forces, pick = self._per_wheel(pk, approach, in_contact, g.trig)    # reads its buffers in place
         self._pending = (forces, pick, None, None, None)     # the detail from the buffers, if asked for
         self._last = None
+        self._count(t0, t1, t2, t3)
+        return forces
+
+    def _tangential_in_contact(self, pk: np.ndarray, in_contact: np.ndarray, V: float) -> None:
+        """The tangential forces (columns 7:10 of ``pk``, (nw, 2, P, 14)) of the patches in
+        contact, all in one :meth:`_tangential` call."""
+        on = in_contact.reshape(-1).nonzero()[0]
+        if on.size:
+            flat = pk.reshape(-1, 14)
+            rows = flat.take(on, axis=0)
+            flat[on, 7:10] = self._tangential(rows[:, 0], rows[:, 1], rows[:, 13], rows[:, 4:7], V)
+
+    def _count(self, t0: float, t1: float, t2: float, t3: float) -> None:
+        """Add one evaluation's stage times [s] to ``times``: geometry t0–t1 and from t3 on,
+        normal t1–t2, tangential t2–t3."""
         tm = self.times
         tm.geometry += (t1 - t0) + (time.perf_counter() - t3)
         tm.normal += t2 - t1
         tm.tangential += t3 - t2
         tm.calls += 1
-        return forces
 
     def _build_kernels(self, nw: int):
         """The per-wheel sums (:class:`railti.kernels.wheel_sums.WheelSums`) and the table
@@ -658,22 +668,14 @@ class TabulatedContact:
         np.multiply(c[..., _CA:_CB + 1], sqrt_d[..., None], out=pk[..., 0:2])
         t2 = time.perf_counter()
 
-        flat = pk.reshape(-1, 14)
-        flat[:, 7:10] = 0.0
-        on = in_contact.reshape(-1).nonzero()[0]
-        if on.size:
-            rows = flat.take(on, axis=0)
-            flat[on, 7:10] = self._tangential(rows[:, 0], rows[:, 1], rows[:, 13], rows[:, 4:7], V)
+        pk[..., 7:10] = 0.0
+        self._tangential_in_contact(pk, in_contact, V)
         t3 = time.perf_counter()
 
         forces, pick = self._per_wheel_reference(pk, normal, approach, in_contact, trig)
         self._pending = (forces, pick, pk, approach, shift)
         self._last = None
-        tm = self.times
-        tm.geometry += (t1 - t0) + (time.perf_counter() - t3)
-        tm.normal += t2 - t1
-        tm.tangential += t3 - t2
-        tm.calls += 1
+        self._count(t0, t1, t2, t3)
         return forces
 
     def _surfaces(self, kin: WheelsetKinematics, c: np.ndarray, x_c: np.ndarray) -> np.ndarray:

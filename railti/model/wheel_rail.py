@@ -42,6 +42,10 @@ from railti.model.profiles import Profile
 
 SIDES = ("left", "right")
 STENCIL = 1e-6  # m, half-width of the second parabolic fit of a contact search's minima
+# deepest rigid overlap of a wheel [m], under a load (solve_vertical) or at a prescribed
+# vertical position (wheelset_forces); the compiled load iteration's is
+# railti.kernels.hertz_fastsim.MAX_DEPTH
+MAX_PENETRATION = 0.02
 
 
 @dataclass(frozen=True)
@@ -699,8 +703,9 @@ def solve_vertical(patches: list[Patch], load: float, material: ContactMaterial,
             break
     else:
         raise SolverError(f"vertical position for {load:g} N did not converge (Newton)")
-    if u > 0.02:
-        raise SolverError(f"vertical load {load:g} N needs more than 20 mm penetration")
+    if u > MAX_PENETRATION:
+        raise SolverError(f"vertical load {load:g} N needs more than {MAX_PENETRATION * 1e3:g} mm "
+                          "penetration")
     return top - u
 
 

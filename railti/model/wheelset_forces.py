@@ -44,7 +44,7 @@ from railti.model.contact import fastsim, hertz
 from railti.model.materials import ContactMaterial
 from railti.model.patch_gaps import gap_grids
 from railti.model.surfaces import RailSurface, WheelSurface
-from railti.model.wheel_rail import (ContactSearch, Motion, Patch, Pose, Track,
+from railti.model.wheel_rail import (MAX_PENETRATION, ContactSearch, Motion, Patch, Pose, Track,
                                      hertz_stiffness, solve_vertical,
                                      wheelset_velocities)
 
@@ -56,9 +56,6 @@ SPIN_MODES = ("uniform", "local")
 _VERTICAL_ITERATIONS = {"hertz": 12, "exact": 5}
 _LOAD_TOL = 1e-4           # relative error of the vertical force that ends the iteration
 MAX_CANT = 0.2             # rad (11°; real tracks stay below ~0.12 rad, 180 mm on 1.5 m)
-# deepest rigid overlap of a wheel at a prescribed vertical position [m]: the load solve
-# refuses more too (railti.model.wheel_rail.solve_vertical, kernels.hertz_fastsim TOO_DEEP)
-MAX_PENETRATION = 0.02
 
 
 @dataclass(frozen=True)
@@ -401,7 +398,7 @@ def _fastsim(patches: list[Patch], material: ContactMaterial, settings: ContactS
         p.n_adhesion = int(round(n_adh * cell / d ** 2))
 
 
-# -- exact contact: NORM, TANG on the gap grids -----------------------------------------------------
+# -- exact contact: NORM, TANG on the gap grids ---------------------------------------------------
 
 def _exact(track, jobs, material, settings, wheel_surface, rail_surface, loads=None,
            store: dict | None = None) -> None:
