@@ -385,6 +385,25 @@ class StripPreconditioner:
         self.coupling[:] = coupling
         self.n = 2 * int(na) + ns
 
+    def prepare_cells(self, adhesion: np.ndarray, slip: np.ndarray, d, t0, t1, transport: bool,
+                      coupling: tuple[float, float]):
+        """:meth:`prepare` from the flat grid indices of the adhesion and slip elements (in
+        the order of their unknowns) and the slip directions t0, t1 (ns,) (builds kind and
+        pos in place)."""
+        na, ns = adhesion.size, slip.size
+        kind, pos = self.kind.reshape(-1), self.pos.reshape(-1)
+        kind[:] = 0
+        kind[adhesion] = 1
+        kind[slip] = 2
+        pos[adhesion] = np.arange(na, dtype=np.int32)
+        pos[slip] = np.arange(ns, dtype=np.int32)
+        self.d[:ns] = d
+        self.t[0, :ns] = t0
+        self.t[1, :ns] = t1
+        self.sizes[0], self.sizes[1] = na, int(bool(transport))
+        self.coupling[0], self.coupling[1] = coupling
+        self.n = 2 * na + ns
+
     def __call__(self, rs: np.ndarray) -> np.ndarray:
         self.rs[:rs.size] = rs
         self._launch()

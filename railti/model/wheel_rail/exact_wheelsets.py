@@ -259,6 +259,8 @@ def shift_onto(values: np.ndarray, old: PatchState, grid: Grid, x_ref: float, y_
     di = ((x_ref + grid.x0) - (old.x_ref + old.grid.x0)) / d
     dj = (y_r0 - old.y_r0) / (cos_gamma * d)
     ki, kj = round(di), round(dj)
+    if ki == 0 and kj == 0 and abs(di) < 1e-6 and abs(dj) < 1e-6 and values.shape == grid.shape:
+        return values.astype(float)                     # the same elements (a new array)
     if abs(di - ki) < 1e-6 and abs(dj - kj) < 1e-6:     # the same lattice: copy element by element
         out = np.zeros(grid.shape, dtype=float)
         src = values.astype(float)
@@ -394,11 +396,27 @@ def _tables(jobs: list[WheelJob], boxes) -> tuple:
     """The gap kernel's tables, table k being job k's: the wheel and rail profile tables (each
     profile's built once), this step's wheel irregularity and rail irregularity over box k
     (x0, x1, y0, y1, step) [m]."""
-    wheel_tab, wheel_meta = stack_profile_tables([profile_table(j.wheel.profile) for j in jobs])
-    rail_tab, rail_meta = stack_profile_tables([profile_table(j.rail.profile) for j in jobs])
+    wheel_tab, wheel_meta = _stacked_profiles([j.wheel.profile for j in jobs])
+    rail_tab, rail_meta = _stacked_profiles([j.rail.profile for j in jobs])
     rail_irr, rail_irr_meta = stack_rail_irregularities([j.rail.table(*box) for j, box in zip(jobs, boxes)])
     return (wheel_tab, wheel_meta, np.stack([j.wheel.table() for j in jobs]), rail_tab, rail_meta,
             rail_irr, rail_irr_meta)
+
+
+_STACKED: dict = {}     # id of a list of profiles -> (the profiles, their stacked tables)
+
+
+def _stacked_profiles(profiles: list) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`stack_profile_tables` of the profiles' :func:`profile_table`, kept for the
+    last few lists of profiles (a run passes the same ones every step; not to be written)."""
+    key = tuple(id(p) for p in profiles)
+    hit = _STACKED.get(key)
+    if hit is None or any(a is not b for a, b in zip(hit[0], profiles)):
+        tables = stack_profile_tables([profile_table(p) for p in profiles])
+        if len(_STACKED) >= 8:
+            _STACKED.pop(next(iter(_STACKED)))
+        hit = _STACKED[key] = (tuple(profiles), tables)
+    return hit[1]
 
 
 def _normal(track, job: WheelJob, p: Patch, st: PatchState, material, d: float, label: str) -> None:

@@ -113,11 +113,19 @@ def _check(normal: NormalSolution, material: ContactMaterial):
         raise InputError("TANG: the normal problem has no contact area")
 
 
+@lru_cache(maxsize=16)
+def _mesh(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+    """grid.mesh() of a grid, kept (read-only): a run's patches keep their grid for many steps."""
+    X, Y = grid.mesh()
+    X.flags.writeable = Y.flags.writeable = False
+    return X, Y
+
+
 def _result(normal, px, py, Sx, Sy, adh, outer, inner, residual, *, speed=None, dq=None,
             creepage=None, shift=None, mu=None, friction_iterations=0) -> TangentialSolution:
     grid = normal.grid
     dA = grid.element_area
-    X, Y = grid.mesh()
+    X, Y = _mesh(grid)
     slip = normal.contact & ~adh
     if dq is not None:  # steady rolling: relative slip velocity
         Sx, Sy = Sx / dq, Sy / dq
@@ -174,7 +182,7 @@ class _Window:
         (warm start); None without one, or when it lies on a grid of another shape."""
         if previous is None or previous.px.shape != shape:
             return None
-        return self.cut(np.stack([previous.px, previous.py])), self.cut(previous.slip)
+        return np.stack([self.cut(previous.px), self.cut(previous.py)]), self.cut(previous.slip)
 
 
 def _solve(normal: NormalSolution, window: _Window, friction, operators, W, initial, tol,
@@ -273,12 +281,17 @@ def _tangential_operator(grid: Grid, material: ContactMaterial):
 SPIN_OFFSET = 1.0 / 6.0
 
 
-def _rigid_slip(grid: Grid, creepage, spin_field=None, dq: float = 0.0) -> np.ndarray:
+def _rigid_slip(grid: Grid, creepage, spin_field=None, dq: float = 0.0, window=None) -> np.ndarray:
     """(ξ − φ y, η + φ (x + dq·SPIN_OFFSET)) per element [-], stacked (2, nx, ny); dq the
-    rolling step [m] (0: no offset); spin_field (nx, ny) [1/m] overrides a uniform φ."""
+    rolling step [m] (0: no offset); spin_field (nx, ny) [1/m] overrides a uniform φ;
+    window: a :class:`_Window` of the grid to return only its part (2, wx, wy)."""
     xi, eta, phi = creepage
-    X, Y = grid.mesh()
+    X, Y = _mesh(grid)
     phi_f = phi if spin_field is None else grid.check_field("spin_field", spin_field)
+    if window is not None:
+        X, Y = window.cut(X), window.cut(Y)
+        if spin_field is not None:
+            phi_f = window.cut(phi_f)
     return np.stack([xi - phi_f * Y, eta + phi_f * (X + dq * SPIN_OFFSET)])
 
 
@@ -365,7 +378,7 @@ def solve_steady(normal: NormalSolution, material: ContactMaterial, mu, creepage
         raise InputError(f"TANG: dq and speed must be > 0, got dq={dq!r}, speed={speed!r}")
     window = _Window.around(grid, normal.contact)
     operators, from_normal = _steady_operator(window.grid.at_origin(), material, dq)
-    W = window.cut(_rigid_slip(grid, creepage, spin_field, dq)) * dq \
+    W = _rigid_slip(grid, creepage, spin_field, dq, window) * dq \
         + from_normal(window.cut(normal.pressure))
     start = None
     # with μ_s > μ_k the problem has more than one solution (which one is reached depends on
@@ -451,9 +464,9 @@ def solve_transient(normal: NormalSolution, material: ContactMaterial, mu, creep
     window = _window_with(normal, previous)
     A = halfspace(window.grid, material)
     B = halfspace(window.grid, material, (dq, 0.0))
-    W = window.cut(_rigid_slip(grid, creepage, spin_field, dq)) * dq
+    W = _rigid_slip(grid, creepage, spin_field, dq, window) * dq
     if previous is not None:
-        W = W - B.tangential_stacked(window.cut(np.stack([previous.px, previous.py])))
+        W = W - B.tangential_stacked(np.stack([window.cut(previous.px), window.cut(previous.py)]))
     if material.K != 0.0:  # pressure (unchanged over the step) acting on the tangential slip
         pn = window.cut(normal.pressure)
         W = W + np.stack(A.tangential_from_normal(pn)) - np.stack(B.tangential_from_normal(pn))

@@ -104,17 +104,12 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
     S = W + prob.operator.apply_at(p, index, clear=False)  # slip of the current tractions
     sp = S[0] * p[0] + S[1] * p[1]
     for outer in range(1, max_outer + 1):
-        adh = ~slip
-        t = np.stack([-sin_t, cos_t])
-        Ft = cos_t * S[1] - sin_t * S[0]
+        Ft = cos_t * S[1] - sin_t * S[0]     # (cos_t, sin_t valid on the slip elements)
         Snorm = np.hypot(S[0], S[1])
         scale = max(wscale, float(Snorm.max(initial=0.0))) or 1.0
         res = float(np.where(slip, np.abs(Ft), Snorm).max(initial=0.0)) / scale
         if outer > 1 and moved == 0 and res <= tol:
             return _fields(prob, cells, p, slip, S, outer - 1, inner_total, res)
-        # |S·p|/g²: equal to −S·p/g² at the solution; the absolute value keeps the step well
-        # posed for slip elements whose slip still runs along their traction
-        kappa = np.abs(sp) / g2
         if outer == 1 or moved:
             rtol, calm = _RTOL_MOVING, 0
         else:
@@ -123,27 +118,37 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
             # changes state then costs a step of two decades, not of the full ones)
             calm += 1
             goal = 0.3 * tol / res
-            rtol = float(np.clip(max(goal, _RTOL_FIRST_CALM) if calm == 1 else goal, 1e-12, _RTOL_MOVING))
-        dp, dphi, its = _newton_step(prob, cells, index, slip, t, kappa, S, Ft, rtol)
+            rtol = min(max(max(goal, _RTOL_FIRST_CALM) if calm == 1 else goal, 1e-12), _RTOL_MOVING)
+        a, s = np.flatnonzero(~slip), np.flatnonzero(slip)
+        # |S·p|/g² on the slip elements: equal to −S·p/g² at the solution; the absolute value
+        # keeps the step well posed for slip elements whose slip still runs along their traction
+        kappa = np.abs(sp[s]) / g2[s]
+        v, its = _newton_step(prob, cells, index, a, s, -sin_t[s], cos_t[s], kappa, S, Ft, rtol)
         inner_total += its
-        p = np.where(adh, p + dp, p)
-        theta = np.where(slip, theta + dphi / g_safe, theta)
+        na = a.size
+        p = p.copy()
+        p[0, a] += v[:na]
+        p[1, a] += v[na:2 * na]
+        theta[s] += v[2 * na:] / g_safe[s]
         # partition update: adhesion elements beyond the bound slip, their traction cut to
         # the bound along its direction; the slip of these tractions (still valid in the
         # next step: returning elements keep their traction, no second mat-vec) tells which
         # slip elements (of before this step) slip along their traction and return
-        to_slip = adh & (np.hypot(p[0], p[1]) > bound_s)
-        theta = np.where(to_slip, np.arctan2(p[1], p[0]), theta)
-        now = slip | to_slip
-        cos_t, sin_t = np.cos(theta), np.sin(theta)
-        p = np.where(now, g * np.stack([cos_t, sin_t]), p)
+        out = a[np.hypot(p[0, a], p[1, a]) > bound_s[a]]
+        theta[out] = np.arctan2(p[1, out], p[0, out])
+        now = slip.copy()
+        now[out] = True
+        k = np.flatnonzero(now)
+        cos_t[k], sin_t[k] = np.cos(theta[k]), np.sin(theta[k])
+        p[0, k] = g[k] * cos_t[k]
+        p[1, k] = g[k] * sin_t[k]
         S = W + prob.operator.apply_at(p, index, clear=False)
         sp = S[0] * p[0] + S[1] * p[1]
         # along its traction by more than the tolerance: a slip of round-off size (a zero
         # shift increment from a converged state, S = 0 exactly) would flip elements at the
         # bound between the states for ever, each flip as valid as the other
         back = slip & (sp > tol * scale * g)
-        moved = int(np.count_nonzero(to_slip)) + int(np.count_nonzero(back))
+        moved = out.size + int(np.count_nonzero(back))
         slip = now & ~back
     raise SolverError(f"TANG did not converge in {max_outer} active-set iterations "
                       f"({moved} elements changed state in the last one, residual {res:.2e})",
@@ -162,48 +167,49 @@ def _fields(prob: Problem, cells, p, slip, S, outer, inner, res):
     return pf, Sf, adh, outer, inner, res
 
 
-def _newton_step(prob: Problem, cells, index, slip, t, kappa, S, Ft, rtol):
+def _newton_step(prob: Problem, cells, index, a, s, ts0, ts1, ks, S, Ft, rtol):
     """Solve J (δp_adh, δφ_slip) = −(S_adh, S·t_slip); δφ = g δθ is the traction step along t.
-    Returns (δp (2, nc), δφ (nc,), mat-vecs) on the contact elements. Unknowns: (δp_x of the
-    adhesion elements, δp_y of them, δφ of the slip elements)."""
-    a = np.flatnonzero(~slip)
-    s = np.flatnonzero(slip)
+    a, s: positions (among the contact elements) of the adhesion and slip elements; ts0, ts1
+    (ns,): the slip elements' directions t; ks (ns,): their κ = |S·p|/g². Returns (v, mat-vecs)
+    with v = (δp_x of the adhesion elements, δp_y of them, δφ of the slip elements)."""
     na, ns = a.size, s.size
-    b = -np.concatenate([S[0, a], S[1, a], Ft[s]])
     n = 2 * na + ns
+    b = np.empty(n)
+    np.take(S[0], a, out=b[:na])
+    np.take(S[1], a, out=b[na:2 * na])
+    np.take(Ft, s, out=b[2 * na:])
+    np.negative(b, out=b)
     if n == 0 or not np.any(b):
-        return np.zeros_like(S), np.zeros(cells.size), 0
-    ts = np.ascontiguousarray(t[:, s])  # (2, ns) slip directions
-    ks = kappa[s]
+        return np.zeros(n), 0
     op = prob.operator
     # buffer positions of the mat-vec's traction values: x and y of adhesion, x and y of slip
     where = np.concatenate([index[0, a], index[1, a], index[0, s], index[1, s]])
     values = np.empty(2 * na + 2 * ns)
+    vx, vy = values[2 * na:2 * na + ns], values[2 * na + ns:]
+    work = np.empty(ns)
 
     def matvec(v):
         values[:2 * na] = v[:2 * na]
         vs = v[2 * na:]
-        np.multiply(ts[0], vs, out=values[2 * na:2 * na + ns])
-        np.multiply(ts[1], vs, out=values[2 * na + ns:])
-        u = op.apply_at(values, where, clear=False)  # where: the contact positions
-        out = u[:n].copy()
-        out[2 * na:] = ts[0] * u[2 * na:2 * na + ns] + ts[1] * u[2 * na + ns:] + ks * vs
-        return out
+        np.multiply(ts0, vs, out=vx)
+        np.multiply(ts1, vs, out=vy)
+        u = op.apply_at(values, where, clear=False)  # where: the contact positions (a new array)
+        us = u[2 * na:n]                 # t · (u_x, u_y) + κ v on the slip elements
+        np.multiply(ts0, us, out=us)
+        np.multiply(ts1, u[n:], out=work)
+        us += work
+        np.multiply(ks, vs, out=work)
+        us += work
+        return u[:n]
 
-    slip_diag = ts[0] * ts[0] * op.centre[0] + ts[1] * ts[1] * op.centre[1] + ks
+    slip_diag = ts0 * ts0 * op.centre[0] + ts1 * ts1 * op.centre[1] + ks
     shape = prob.contact.shape
-    kind = np.zeros(shape, dtype=np.int8)
-    pos = np.zeros(shape, dtype=np.int32)
-    kind.reshape(-1)[cells[a]] = 1
-    kind.reshape(-1)[cells[s]] = 2
-    pos.reshape(-1)[cells[a]] = np.arange(na, dtype=np.int32)
-    pos.reshape(-1)[cells[s]] = np.arange(ns, dtype=np.int32)
     residual = np.zeros((2,) + shape)
     flat = residual.reshape(2, -1)
     adh_cells = cells[a]
 
     strips = prob.inverse.strips
-    strips.prepare(kind, pos, slip_diag, ts, na, prob.transport, prob.coupling)
+    strips.prepare_cells(adh_cells, cells[s], slip_diag, ts0, ts1, prob.transport, prob.coupling)
 
     def precond(v):
         flat[0, adh_cells] = v[:na]
@@ -213,11 +219,5 @@ def _newton_step(prob: Problem, cells, index, slip, t, kappa, S, Ft, rtol):
 
     # long restart cycles: GMRES(40) was seen to stagnate on tractcurv; the basis is capped at
     # about 100 MB for very large grids
-    restart = int(np.clip(1.2e7 / n, 30, 100))
-    v, its = gmres(matvec, b, precond, rtol=rtol, restart=restart, max_restarts=3)
-    dp = np.zeros_like(S)
-    dp[0, a] = v[:na]
-    dp[1, a] = v[na:2 * na]
-    dphi = np.zeros(cells.size)
-    dphi[s] = v[2 * na:]
-    return dp, dphi, its
+    restart = min(max(int(1.2e7 / n), 30), 100)
+    return gmres(matvec, b, precond, rtol=rtol, restart=restart, max_restarts=3)
