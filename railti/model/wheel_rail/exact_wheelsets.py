@@ -528,6 +528,13 @@ def loaded_patches(patches: list[PatchState]) -> tuple[list[PatchState], PatchSt
     return live, (max(live, key=lambda p: p.normal_force) if live else None)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b of two 3-vectors (np.cross's arithmetic without its ~20 µs of argument handling)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def wheel_total(patches: list[PatchState], side: int, dy: float, dz: float, x: float) -> tuple:
     """(force, moment about the point, point, in_contact) of one wheel in the wheelset's track
     frame from its patches (left-type, right wheel mirrored back), the rails' offsets dy, dz [m]
@@ -540,7 +547,7 @@ def wheel_total(patches: list[PatchState], side: int, dy: float, dz: float, x: f
     weights = np.array([p.normal_force for p in live])
     point = np.sum([w * p.point for w, p in zip(weights, live)], axis=0) / np.sum(weights)
     force = np.sum([p.force for p in live], axis=0)
-    moment = np.sum([p.moment + np.cross(p.point - point, p.force) for p in live], axis=0)
+    moment = np.sum([p.moment + _cross(p.point - point, p.force) for p in live], axis=0)
     if side == 1:
         force, moment, point = force * MIRROR, moment * MIRROR_AXIAL, point * MIRROR
     return force, moment, point + np.array([x, dy, dz]), True
@@ -637,7 +644,7 @@ class ExactContact:
                                             station=float(kin.station[i] + kin.position[i, 0]),
                                             pitch=float(kin.angles[i, 1]))
             # correction about the table's contact point
-            dM = moment + np.cross(point - f.point[i, c], force) - f.moment[i, c]
+            dM = moment + _cross(point - f.point[i, c], force) - f.moment[i, c]
             self.correction[(i, c)] = (force - f.force[i, c], dM)
             self.lifted[(i, c)] = not touching
             f.force[i, c], f.moment[i, c], f.point[i, c] = force, moment, point if touching else f.point[i, c]
