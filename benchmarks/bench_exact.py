@@ -13,8 +13,9 @@ Configurations, alternated ``--rounds`` times (the fastest round by CPU time kep
 
 * "now": the code as it is;
 * "before": the exact path as it was at ``--base`` (default 36d71cb, session 9's start): its
-  ``tang_solver.py``, ``tang.py`` and ``exact_wheelsets.py`` read from git and executed in this
-  process beside the present modules (the same kernels, NORM and run around them);
+  ``krylov.py``, ``tang_solver.py``, ``tang.py`` and ``exact_wheelsets.py`` read from git and
+  executed in this process beside the present modules (the same kernels, NORM and run around
+  them);
 * "table": the default scenario without exact wheelsets (Hertz + FASTSIM tables for all):
   what the exact contact replaces.
 
@@ -57,7 +58,8 @@ from railti.model.run.simulation import Simulation  # noqa: E402
 WARM_UP = 30
 ROOT = Path(__file__).resolve().parent.parent
 FIELDS_KEPT = 10          # last steps whose recorded patch fields are compared
-BEFORE_FILES = {"tang_solver": "railti/model/contact/tangential/tang_solver.py",
+BEFORE_FILES = {"krylov": "railti/model/contact/tangential/krylov.py",
+                "tang_solver": "railti/model/contact/tangential/tang_solver.py",
                 "tang": "railti/model/contact/tangential/tang.py",
                 "exact_wheelsets": "railti/model/wheel_rail/exact_wheelsets.py"}
 
@@ -86,7 +88,9 @@ class Before:
 
     def __init__(self, commit: str):
         self.commit = commit
+        krylov = _module_at(commit, BEFORE_FILES["krylov"], "railti_before.krylov")
         solver = _module_at(commit, BEFORE_FILES["tang_solver"], "railti_before.tang_solver")
+        solver.gmres = krylov.gmres
         self.tang = _module_at(commit, BEFORE_FILES["tang"], "railti_before.tang")
         self.tang.solve_active_set = solver.solve_active_set
         self.wheelsets = _module_at(commit, BEFORE_FILES["exact_wheelsets"], "railti_before.exact_wheelsets")

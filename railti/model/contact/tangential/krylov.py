@@ -33,6 +33,24 @@ def _norm(w: np.ndarray) -> float:
     return math.sqrt(float(np.einsum("i,i->", w, w)))
 
 
+# the basis arrays of the last call up to this many float64 entries are kept for the next: a
+# Newton step's GMRES(100) on ~1000 unknowns spent ~180 µs (of ~250) allocating fresh ones
+_KEEP_BASIS = 4_000_000
+_BASIS: list[np.ndarray] = [np.empty(0)]
+
+
+def _basis(m: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Uninitialised (m + 1, n) and (m, n) arrays for V and Z (kept ones when small enough;
+    one caller at a time, as all of TANG)."""
+    size = (2 * m + 1) * n
+    if size > _KEEP_BASIS:
+        return np.empty((m + 1, n)), np.empty((m, n))
+    if _BASIS[0].size < size:
+        _BASIS[0] = np.empty(size)
+    buf = _BASIS[0]
+    return buf[:(m + 1) * n].reshape(m + 1, n), buf[(m + 1) * n:size].reshape(m, n)
+
+
 def gmres(matvec, b: np.ndarray, precond=None, *, rtol: float = 1e-8, restart: int = 40,
           max_restarts: int = 20, x0: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """Solve J x = b with J given by ``matvec``; M ≈ J⁻¹ by ``precond`` (right preconditioning).
@@ -54,8 +72,7 @@ def gmres(matvec, b: np.ndarray, precond=None, *, rtol: float = 1e-8, restart: i
     r = b - matvec(x) if x0 is not None else b.copy()
     count += x0 is not None
     m = min(restart, n)
-    V = np.empty((m + 1, n))
-    Z = np.empty((m, n))
+    V, Z = _basis(m, n)
     H = np.zeros((m + 1, m))  # the Hessenberg matrix before rotation (for the restart residual)
     for _ in range(max_restarts):
         beta = _norm(r)

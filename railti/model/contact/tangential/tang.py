@@ -161,10 +161,12 @@ class _Window:
     @classmethod
     def around(cls, grid: Grid, mask: np.ndarray) -> "_Window":
         box = grid.box(mask, (0, 0))
-        if box is None or grid.part(*box).size > _WINDOW_SHARE * grid.size:
+        if box is None:
             return cls(slice(0, grid.nx), slice(0, grid.ny), grid)
-        tight = grid.part(*box)
-        si, sj = grid.box(mask, (max(int(_MARGIN * tight.nx), 1), max(int(_MARGIN * tight.ny), 1)))
+        nx, ny = box[0].stop - box[0].start, box[1].stop - box[1].start   # the tight box
+        if nx * ny > _WINDOW_SHARE * grid.size:
+            return cls(slice(0, grid.nx), slice(0, grid.ny), grid)
+        si, sj = grid.box(mask, (max(int(_MARGIN * nx), 1), max(int(_MARGIN * ny), 1)))
         return cls(si, sj, grid.part(si, sj))
 
     def cut(self, a: np.ndarray) -> np.ndarray:
@@ -271,6 +273,15 @@ def _tangential_operator(grid: Grid, material: ContactMaterial):
     A = halfspace(grid, material)
     kernels = [A.kernels[c] for c in _TT]
     return BlockToeplitz(*kernels, grid.shape), PeriodicBlockInverse(*kernels, grid.shape), False, (0.0, 0.0)
+
+
+@lru_cache(maxsize=32)
+def _previous_operator(grid: Grid, material: ContactMaterial, dq: float) -> BlockToeplitz:
+    """B_tt of transient rolling (the influence at x + dq) as a :class:`BlockToeplitz` on a
+    grid of one shape (corner at the origin): B p(t − dt) by the split FFTs of the Newton
+    steps' mat-vecs."""
+    B = halfspace(grid, material, (dq, 0.0))
+    return BlockToeplitz(*(B.kernels[c] for c in _TT), grid.shape)
 
 
 #: CONTACT's offset of the spin term in rolling problems, in units of the rolling step dq:
@@ -462,15 +473,17 @@ def solve_transient(normal: NormalSolution, material: ContactMaterial, mu, creep
         raise InputError("TANG: the previous state must lie on the same grid")
     dq = speed * dt
     window = _window_with(normal, previous)
-    A = halfspace(window.grid, material)
-    B = halfspace(window.grid, material, (dq, 0.0))
+    origin = window.grid.at_origin()
+    B = halfspace(origin, material, (dq, 0.0))
     W = _rigid_slip(grid, creepage, spin_field, dq, window) * dq
     if previous is not None:
-        W = W - B.tangential_stacked(np.stack([window.cut(previous.px), window.cut(previous.py)]))
+        W = W - _previous_operator(origin, material, dq).apply(
+            np.stack([window.cut(previous.px), window.cut(previous.py)]))
     if material.K != 0.0:  # pressure (unchanged over the step) acting on the tangential slip
         pn = window.cut(normal.pressure)
-        W = W + np.stack(A.tangential_from_normal(pn)) - np.stack(B.tangential_from_normal(pn))
-    out, extra = _solve_any(normal, window, friction, _tangential_operator(window.grid.at_origin(), material),
+        W = W + np.stack(halfspace(origin, material).tangential_from_normal(pn)) \
+            - np.stack(B.tangential_from_normal(pn))
+    out, extra = _solve_any(normal, window, friction, _tangential_operator(origin, material),
                             W, previous, tol, dt=dt, dq=dq, previous=previous, law=law)
     res = _result(normal, *out, creepage=creepage, **extra)
     if speed:

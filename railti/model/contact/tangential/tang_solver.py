@@ -127,8 +127,7 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
         inner_total += its
         na = a.size
         p = p.copy()
-        p[0, a] += v[:na]
-        p[1, a] += v[na:2 * na]
+        p[:, a] += v[:2 * na].reshape(2, na)
         theta[s] += v[2 * na:] / g_safe[s]
         # partition update: adhesion elements beyond the bound slip, their traction cut to
         # the bound along its direction; the slip of these tractions (still valid in the
@@ -139,9 +138,11 @@ def solve_active_set(prob: Problem, initial=None, tol: float = 1e-8, max_outer: 
         now = slip.copy()
         now[out] = True
         k = np.flatnonzero(now)
-        cos_t[k], sin_t[k] = np.cos(theta[k]), np.sin(theta[k])
-        p[0, k] = g[k] * cos_t[k]
-        p[1, k] = g[k] * sin_t[k]
+        th, gk = theta[k], g[k]
+        c, sn = np.cos(th), np.sin(th)
+        cos_t[k], sin_t[k] = c, sn
+        p[0, k] = gk * c
+        p[1, k] = gk * sn
         S = W + prob.operator.apply_at(p, index, clear=False)
         sp = S[0] * p[0] + S[1] * p[1]
         # along its traction by more than the tolerance: a slip of round-off size (a zero
@@ -208,14 +209,30 @@ def _newton_step(prob: Problem, cells, index, a, s, ts0, ts1, ks, S, Ft, rtol):
     flat = residual.reshape(2, -1)
     adh_cells = cells[a]
 
-    strips = prob.inverse.strips
-    strips.prepare_cells(adh_cells, cells[s], slip_diag, ts0, ts1, prob.transport, prob.coupling)
+    if prob.transport:
+        strips = prob.inverse.strips
+        strips.prepare_cells(adh_cells, cells[s], slip_diag, ts0, ts1, prob.transport, prob.coupling)
 
-    def precond(v):
-        flat[0, adh_cells] = v[:na]
-        flat[1, adh_cells] = v[na:2 * na]
-        prob.inverse.solve(residual)  # into prob.inverse.out, the strips' input
-        return strips(v[2 * na:])
+        def precond(v):
+            flat[0, adh_cells] = v[:na]
+            flat[1, adh_cells] = v[na:2 * na]
+            prob.inverse.solve(residual)  # into prob.inverse.out, the strips' input
+            return strips(v[2 * na:])
+    else:
+        # without transport the strip part only reads the periodic inverse at the adhesion
+        # elements and divides the slip residuals by their diagonals (StripPreconditioner's
+        # arithmetic, without its launch: ~25 µs on the busy machine, 20 times a step)
+        z = prob.inverse.out.reshape(2, -1)
+        pre = np.empty(n)
+
+        pre_adh = pre[:2 * na].reshape(2, na)
+
+        def precond(v):
+            flat[:, adh_cells] = v[:2 * na].reshape(2, na)
+            prob.inverse.solve(residual)  # into prob.inverse.out
+            np.take(z, adh_cells, axis=1, out=pre_adh)
+            np.divide(v[2 * na:], slip_diag, out=pre[2 * na:])
+            return pre
 
     # long restart cycles: GMRES(40) was seen to stagnate on tractcurv; the basis is capped at
     # about 100 MB for very large grids
