@@ -403,3 +403,61 @@ def test_no_coarse_start_with_static_above_kinetic_friction(monkeypatch):
     plain = solve_steady(normal, STEEL, friction, (1e-3, 3e-4, 0.5))
     np.testing.assert_array_equal(first.px, plain.px)
     np.testing.assert_array_equal(first.adhesion, plain.adhesion)
+
+
+@pytest.mark.parametrize("transport", [False, True])
+def test_strip_preconditioner_from_cell_lists_equals_from_masks(transport):
+    # StripPreconditioner.prepare_cells (the Newton steps' partition from the flat indices of
+    # the adhesion and slip elements) against prepare (from kind / pos masks, itself checked
+    # against the Python oracle above) on one random partition: the same launch inputs, so
+    # the same floats.
+    from railti.kernels.tang_operators import StripPreconditioner
+
+    rng = np.random.default_rng(8)
+    shape = (13, 9)
+    kind = rng.choice(np.array([0, 1, 2], dtype=np.int8), size=shape, p=[0.2, 0.5, 0.3])
+    adh, slip = np.flatnonzero(kind == 1), np.flatnonzero(kind == 2)
+    na, ns = adh.size, slip.size
+    pos = np.zeros(shape, dtype=np.int32)
+    pos.reshape(-1)[adh] = np.arange(na)
+    pos.reshape(-1)[slip] = np.arange(ns)
+    d = 1.0 + rng.random(ns)
+    angle = rng.random(ns) * 2 * np.pi
+    t = np.ascontiguousarray(np.stack([-np.sin(angle), np.cos(angle)]))
+    rs = rng.standard_normal(ns)
+    z = rng.standard_normal((2,) + shape)
+    results = []
+    for from_cells in (False, True):
+        strips = StripPreconditioner(z)
+        strips.kind[:] = 2          # stale state of an earlier partition: must be overwritten
+        if from_cells:
+            strips.prepare_cells(adh, slip, d, t[0], t[1], transport, (-0.9, -0.7))
+        else:
+            strips.prepare(kind, pos, d, t, na, transport, (-0.9, -0.7))
+        results.append(strips(rs).copy())
+    np.testing.assert_array_equal(results[1], results[0])
+
+
+def test_gmres_kept_basis_arrays_give_the_fresh_result(monkeypatch):
+    # GMRES keeps its Arnoldi arrays between calls (krylov._basis): solves of different sizes
+    # in turn must equal, to the bit, the same solves on fresh arrays (_KEEP_BASIS = 0), and
+    # numpy.linalg.solve to the GMRES tolerance.
+    from railti.model.contact.tangential import krylov
+
+    rng = np.random.default_rng(12)
+    systems = []
+    for n in (150, 60, 150):
+        J = np.eye(n) * 4 + rng.standard_normal((n, n)) / 12
+        systems.append((J, rng.standard_normal(n)))
+
+    def solve_all():
+        return [krylov.gmres(lambda v, J=J: J @ v, b, rtol=1e-10, restart=40 if b.size > 100 else 100)
+                for J, b in systems]
+
+    kept = solve_all()
+    monkeypatch.setattr(krylov, "_KEEP_BASIS", 0)
+    fresh = solve_all()
+    for (x, count), (y, count_fresh), (J, b) in zip(kept, fresh, systems):
+        np.testing.assert_array_equal(x, y)
+        assert count == count_fresh
+        np.testing.assert_allclose(x, np.linalg.solve(J, b), rtol=1e-8, atol=1e-9)
