@@ -33,9 +33,9 @@ def _norm(w: np.ndarray) -> float:
     return math.sqrt(float(np.einsum("i,i->", w, w)))
 
 
-# the basis arrays of the last call up to this many float64 entries are kept for the next: a
+# the basis arrays of the last call up to this many float64 entries (8 MB) are kept for the next: a
 # Newton step's GMRES(100) on ~1000 unknowns spent ~180 µs (of ~250) allocating fresh ones
-_KEEP_BASIS = 4_000_000
+_KEEP_BASIS = 1_000_000
 _BASIS: list[np.ndarray] = [np.empty(0)]
 
 
