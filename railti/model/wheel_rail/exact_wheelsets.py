@@ -259,6 +259,8 @@ def shift_onto(values: np.ndarray, old: PatchState, grid: Grid, x_ref: float, y_
     di = ((x_ref + grid.x0) - (old.x_ref + old.grid.x0)) / d
     dj = (y_r0 - old.y_r0) / (cos_gamma * d)
     ki, kj = round(di), round(dj)
+    if ki == 0 and kj == 0 and abs(di) < 1e-6 and abs(dj) < 1e-6 and values.shape == grid.shape:
+        return values.astype(float)                     # the same elements (a new array)
     if abs(di - ki) < 1e-6 and abs(dj - kj) < 1e-6:     # the same lattice: copy element by element
         out = np.zeros(grid.shape, dtype=float)
         src = values.astype(float)
@@ -394,11 +396,27 @@ def _tables(jobs: list[WheelJob], boxes) -> tuple:
     """The gap kernel's tables, table k being job k's: the wheel and rail profile tables (each
     profile's built once), this step's wheel irregularity and rail irregularity over box k
     (x0, x1, y0, y1, step) [m]."""
-    wheel_tab, wheel_meta = stack_profile_tables([profile_table(j.wheel.profile) for j in jobs])
-    rail_tab, rail_meta = stack_profile_tables([profile_table(j.rail.profile) for j in jobs])
+    wheel_tab, wheel_meta = _stacked_profiles([j.wheel.profile for j in jobs])
+    rail_tab, rail_meta = _stacked_profiles([j.rail.profile for j in jobs])
     rail_irr, rail_irr_meta = stack_rail_irregularities([j.rail.table(*box) for j, box in zip(jobs, boxes)])
     return (wheel_tab, wheel_meta, np.stack([j.wheel.table() for j in jobs]), rail_tab, rail_meta,
             rail_irr, rail_irr_meta)
+
+
+_STACKED: dict = {}     # id of a list of profiles -> (the profiles, their stacked tables)
+
+
+def _stacked_profiles(profiles: list) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`stack_profile_tables` of the profiles' :func:`profile_table`, kept for the
+    last few lists of profiles (a run passes the same ones every step; not to be written)."""
+    key = tuple(id(p) for p in profiles)
+    hit = _STACKED.get(key)
+    if hit is None or any(a is not b for a, b in zip(hit[0], profiles)):
+        tables = stack_profile_tables([profile_table(p) for p in profiles])
+        if len(_STACKED) >= 8:
+            _STACKED.pop(next(iter(_STACKED)))
+        hit = _STACKED[key] = (tuple(profiles), tables)
+    return hit[1]
 
 
 def _normal(track, job: WheelJob, p: Patch, st: PatchState, material, d: float, label: str) -> None:
@@ -510,6 +528,13 @@ def loaded_patches(patches: list[PatchState]) -> tuple[list[PatchState], PatchSt
     return live, (max(live, key=lambda p: p.normal_force) if live else None)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b of two 3-vectors (np.cross's arithmetic without its ~20 µs of argument handling)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def wheel_total(patches: list[PatchState], side: int, dy: float, dz: float, x: float) -> tuple:
     """(force, moment about the point, point, in_contact) of one wheel in the wheelset's track
     frame from its patches (left-type, right wheel mirrored back), the rails' offsets dy, dz [m]
@@ -522,7 +547,7 @@ def wheel_total(patches: list[PatchState], side: int, dy: float, dz: float, x: f
     weights = np.array([p.normal_force for p in live])
     point = np.sum([w * p.point for w, p in zip(weights, live)], axis=0) / np.sum(weights)
     force = np.sum([p.force for p in live], axis=0)
-    moment = np.sum([p.moment + np.cross(p.point - point, p.force) for p in live], axis=0)
+    moment = np.sum([p.moment + _cross(p.point - point, p.force) for p in live], axis=0)
     if side == 1:
         force, moment, point = force * MIRROR, moment * MIRROR_AXIAL, point * MIRROR
     return force, moment, point + np.array([x, dy, dz]), True
@@ -619,7 +644,7 @@ class ExactContact:
                                             station=float(kin.station[i] + kin.position[i, 0]),
                                             pitch=float(kin.angles[i, 1]))
             # correction about the table's contact point
-            dM = moment + np.cross(point - f.point[i, c], force) - f.moment[i, c]
+            dM = moment + _cross(point - f.point[i, c], force) - f.moment[i, c]
             self.correction[(i, c)] = (force - f.force[i, c], dM)
             self.lifted[(i, c)] = not touching
             f.force[i, c], f.moment[i, c], f.point[i, c] = force, moment, point if touching else f.point[i, c]
