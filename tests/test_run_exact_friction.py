@@ -1,6 +1,6 @@
 """`railti run` with exact wheelsets and a slip-velocity friction law: TANG's outer loop on
-the exact wheels, the law's memory carried from step to step; the tabulated wheelsets keep
-Coulomb μ (the table's FASTSIM)."""
+the exact wheels, the law's memory carried from step to step (the tabulated wheelsets' FASTSIM
+takes the same law: tests/test_run_table_friction.py)."""
 
 import numpy as np
 import pytest
@@ -11,7 +11,7 @@ from railti.io.scenario_file import parse_scenario_text
 from railti.model.run.simulation import Simulation
 
 PROFILES = '[profiles]\nrail = "uic60_true.prr"\nrail_inclination = 0.025\n'   # as tests/test_run_exact.py
-EXACT = "exact_wheelsets = [1]\nexact_element_size = 1.0e-3\nmu = 0.3\n"
+EXACT = "exact_wheelsets = [1]\nexact_element_size = 1.0e-3\n"
 STEPS = 12
 
 
@@ -36,7 +36,7 @@ def _exact_states(sim):
 def test_constant_law_is_the_coulomb_run():
     # μ(s) ≡ 0.3 through the law's path gives the Coulomb run: the exact wheels' TANG forces
     # agree to TANG's tolerance over the steps (1e-6 μN; the dynamics follow those forces)
-    coulomb = _run(EXACT)
+    coulomb = _run(EXACT + "mu = 0.3\n")
     law = _run(EXACT + 'friction_law = "exponential"\nmu_kinetic = 0.3\nf1 = 0.0\nslip_half1 = 0.1\n')
     for a, b in zip(_exact_states(coulomb), _exact_states(law)):
         scale = 0.3 * a.normal.normal_force
@@ -63,7 +63,8 @@ def test_falling_law_carries_its_memory_within_the_law():
 
 
 @pytest.mark.parametrize("contact, key", [
-    ('mu = 0.3\nfriction_law = "exponential"\nmu_kinetic = 0.2\nf1 = 0.2\nslip_half1 = 0.01\n', "friction_law"),
+    # the law gives the friction of every patch: mu beside it is refused
+    (EXACT + 'mu = 0.3\nfriction_law = "exponential"\nmu_kinetic = 0.2\nf1 = 0.2\nslip_half1 = 0.01\n', "mu"),
     (EXACT + 'friction_law = "temperature"\n', "friction_law"),
     (EXACT + 'friction_law = "linear"\nmu_kinetic = 0.2\nf1 = 0.1\nslip_half1 = -0.01\n', "slip_half1"),
     (EXACT + "mu_profile = [[0.0, 0.3]]\n", "mu_profile"),

@@ -463,15 +463,18 @@ SLIP_HALF_LIMIT = 100.0
 MEMORY_LIMIT = 1.0
 
 
-def read_friction_law(t: Table, method: str, *, with_mu: bool = False) -> FrictionLaw | None:
+def read_friction_law(t: Table, method: str, *, with_mu: bool = False,
+                      fastsim_memory: bool = False) -> FrictionLaw | None:
     """The friction-law keys of table ``t`` (those of [tangential], module docstring) for a
     steady-rolling solve with tangential ``method`` and no prescribed forces (the wheelset
     case's and the scenario's [contact]); None for plain Coulomb (the key mu). with_mu: the
-    table's mu is another setting beside the law (the run's: its tabulated patches)."""
-    return _friction_law(t, method, "steady", {}, with_mu=with_mu)
+    table's mu is another setting beside the law; fastsim_memory: FASTSIM takes a memory
+    distance (the run's, from step to step)."""
+    return _friction_law(t, method, "steady", {}, with_mu=with_mu, fastsim_memory=fastsim_memory)
 
 
-def _friction_law(t: Table, method: str, problem: str, exact: dict, *, with_mu: bool = False) -> FrictionLaw | None:
+def _friction_law(t: Table, method: str, problem: str, exact: dict, *, with_mu: bool = False,
+                  fastsim_memory: bool = False) -> FrictionLaw | None:
     """friction_law (a slip-velocity law, CONTACT's L = 2–4) or mu_profile = [[y, mu], …]
     [m, -]; None for plain Coulomb (the key mu). Both only with method "exact" (TANG), not with
     prescribed forces; a law not with the shift problem (no slip velocity)."""
@@ -493,7 +496,8 @@ def _friction_law(t: Table, method: str, problem: str, exact: dict, *, with_mu: 
     if method == "fastsim" and kind == "temperature":
         raise t.error(key, "FASTSIM has no temperature-dependent friction (nor has CONTACT's); "
                            "use method \"exact\"")
-    if method == "fastsim" and t.has("memory_distance") and t.number("memory_distance", ge=0.0) > 0.0:
+    if method == "fastsim" and not fastsim_memory and t.has("memory_distance") \
+            and t.number("memory_distance", ge=0.0) > 0.0:
         raise t.error("memory_distance", "FASTSIM takes the steady μ of the patch's rigid slip "
                                          "velocity (as CONTACT's FASTSIM: no friction memory); give 0 "
                                          "or use method \"exact\"")

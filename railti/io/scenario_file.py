@@ -19,7 +19,11 @@ The built-in default is ``railti/data/scenarios/default.toml``, which documents 
                         fastsim_grid = [nx, ny]; lateral_range, table_step [m];
                         material G [Pa], nu; exact_wheelsets = [1, ...] (NORM +
                         transient TANG on these, numbered from the front),
-                        exact_element_size [m], exact_substeps
+                        exact_element_size [m], exact_substeps; friction_law with its
+                        keys as in railti contact's [tangential] (a slip-velocity law of
+                        every patch, memory_distance from step to step; instead of mu;
+                        railti.model.wheel_rail.table_friction), slope_reduction = [k0,
+                        alpha_inf, beta] (the modified FASTSIM's)
     [[rail_corrugation]]  wavelength, amplitude [m], phase [rad], start, length, taper [m]
                         (a section along the track), rails = ["left", "right"]
     [[wheel_out_of_round]] wheelsets = [1, 2, ...] (numbered from the front), order,
@@ -99,6 +103,8 @@ class ContactOptions:
     exact_element_size: float = 5e-4
     exact_substeps: int = 1
     exact_friction: object = None           # friction_law of the exact wheelsets (else Coulomb mu)
+    friction: object = None                 # friction_law of every patch (FrictionLaw; else Coulomb mu)
+    slope_reduction: tuple[float, float, float] | None = None   # the table's FASTSIM: (k0, alpha_inf, beta)
 
 
 @dataclass(frozen=True)
@@ -197,7 +203,9 @@ def _contact(t: Table, n_wheelsets: int) -> ContactOptions:
                                 why="normal approach [m] at which the table's patches are fitted "
                                     "to the fast method; a static wheel load gives 20-100 µm")
     tangential = t.string("tangential", d.tangential, choices=names(batched=True))
-    mu = t.number("mu", d.mu, ge=MU_LIMITS[0], le=MU_LIMITS[1], why="friction coefficient")
+    friction = _friction(t, tangential)
+    mu = friction.static if friction is not None else \
+        t.number("mu", d.mu, ge=MU_LIMITS[0], le=MU_LIMITS[1], why="friction coefficient")
     out = ContactOptions(
         normal=normal, fit_approach=fit_approach, tangential=tangential, mu=mu,
         fastsim_grid=(_grid(t, "fastsim_grid", d.fastsim_grid) if tangential == "fastsim" else
@@ -208,7 +216,7 @@ def _contact(t: Table, n_wheelsets: int) -> ContactOptions:
         G=t.number("G", d.G, ge=MODULUS_LIMITS[0], le=MODULUS_LIMITS[1],
                    why="shear modulus [Pa]; wheel and rail steel: 8.1e10"),
         nu=t.number("nu", d.nu, ge=0.0, lt=0.5, why="Poisson's ratio"),
-        **_exact(t, d, n_wheelsets, mu))
+        friction=friction, **_slope_reduction(t, tangential), **_exact(t, d, n_wheelsets, mu, friction))
     t.done()
     # after _exact, which names TANG's need for friction when there are exact wheelsets
     if not mu > 0.0:
@@ -218,7 +226,34 @@ def _contact(t: Table, n_wheelsets: int) -> ContactOptions:
     return out
 
 
-def _exact(t: Table, d: ContactOptions, n_wheelsets: int, mu: float) -> dict:
+def _friction(t: Table, tangential: str):
+    """friction_law (CONTACT's slip-velocity laws, the keys of railti contact's [tangential],
+    memory_distance included) for every patch: the table's FASTSIM as CONTACT's FASTSIM takes
+    it, with the memory from step to step (:mod:`railti.model.wheel_rail.table_friction`), and
+    the exact wheelsets' TANG; None for Coulomb mu."""
+    from railti.io.contact_case import read_friction_law
+
+    if t.has("mu_profile"):
+        raise t.error("mu_profile", "μ across the patch is a setting of railti contact; not used by railti run")
+    if t.string("friction_law", "coulomb") == "temperature":
+        raise t.error("friction_law", "\"temperature\" is not supported by FASTSIM (as in CONTACT, whose "
+                                      "input check refuses L = 6 with its FASTSIM: \"Temperature dep. friction "
+                                      "not supported for FASTSIM\"), which solves the run's table patches")
+    law = read_friction_law(t, "fastsim", fastsim_memory=True)
+    if law is not None and tangential != "fastsim":
+        raise t.error("friction_law", f"a friction law is solved by FASTSIM (tangential = \"fastsim\"); "
+                                      f"the scenario uses tangential = {tangential!r}")
+    return law
+
+
+def _slope_reduction(t: Table, tangential: str) -> dict:
+    """slope_reduction = [k0, alpha_inf, beta] of the table's FASTSIM (railti contact's key)."""
+    from railti.io.contact_case import _slope_reduction as read
+
+    return read(t, tangential)
+
+
+def _exact(t: Table, d: ContactOptions, n_wheelsets: int, mu: float, friction) -> dict:
     """exact_wheelsets = [1, ...] (numbered from the front): NORM + transient TANG on these
     wheelsets (railti.model.wheel_rail.exact_wheelsets); exact_element_size [m] of their grids and
     exact_substeps (TANG steps per time step) only together with exact_wheelsets, within the
@@ -230,7 +265,7 @@ def _exact(t: Table, d: ContactOptions, n_wheelsets: int, mu: float) -> dict:
             or len(set(ws)) != len(ws)):
         raise t.error("exact_wheelsets", f"must be a list of distinct wheelset numbers 1..{n_wheelsets}, got {ws!r}")
     if not ws:
-        t.unused(("exact_element_size", "exact_substeps", "friction_law"),
+        t.unused(("exact_element_size", "exact_substeps"),
                  "needs exact_wheelsets (the wheelsets with exact contact)")
         return dict(exact_wheelsets=(), exact_element_size=d.exact_element_size,
                     exact_substeps=d.exact_substeps)
@@ -243,20 +278,7 @@ def _exact(t: Table, d: ContactOptions, n_wheelsets: int, mu: float) -> dict:
     if not mu > 0.0:
         raise t.error("mu", "must be > 0 with exact_wheelsets (TANG needs friction)")
     return dict(exact_wheelsets=tuple(sorted(i - 1 for i in ws)), exact_element_size=size,
-                exact_substeps=substeps, exact_friction=_exact_friction(t))
-
-
-def _exact_friction(t: Table):
-    """friction_law (CONTACT's slip-velocity laws, the keys of railti contact's [tangential])
-    for the exact wheelsets' TANG, or None; the tabulated wheelsets keep Coulomb mu."""
-    from railti.io.contact_case import read_friction_law
-
-    if t.has("mu_profile"):
-        raise t.error("mu_profile", "μ across the patch is a setting of railti contact; not used by railti run")
-    if t.string("friction_law", "coulomb") == "temperature":
-        raise t.error("friction_law", "\"temperature\" needs the surface temperature of the patch "
-                                      "(railti contact's [temperature]); not in railti run")
-    return read_friction_law(t, "exact", with_mu=True)
+                exact_substeps=substeps, exact_friction=friction)
 
 
 def _corrugation(t: Table) -> CorrugationSection:

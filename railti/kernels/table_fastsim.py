@@ -32,14 +32,36 @@ the table at ν (rows :data:`KALKER`); ``settings`` (len(SETTINGS),), the column
 μ, V [m/s], the grid nx, ny, its extent sx, sy (times a, b), the traction bound (0 parabolic,
 1 elliptic), FASTSIM's offset, scaled and blend, 8/(3G), π/(4G) [1/Pa], the table's range lo, hi of a/b, and the flag ``outside``
 written by the kernel.
+
+Friction laws (the :func:`_tangential_sums_law` and :func:`_evaluate_law` launches, which take
+two more arrays; the Coulomb launches above compile none of it): ``law`` (len(LAW),), the
+columns :data:`LAW`, and ``memory`` (2, nw · 2 · P) [-]. Per patch in contact, as CONTACT's
+FASTSIM takes a law (``fastsim_params`` in its m_solvpt.f90;
+:mod:`railti.model.contact.tangential.fastsim_friction`): μ(s_R) at the rigid slip velocity
+s_R = V √(ξ² + η²) of CONTACT's slip-velocity law ``kind`` (1 linear, 2 rational, 3
+exponential; 0: Coulomb, settings' μ), μ = μ_k + f1 h(s/s_h1) + f2 h(s/s_h2)
+(:class:`railti.model.contact.friction.SlipVelocityLaw`); with a memory distance d_c > 0
+(CONTACT's MEMDST, MEM_S0) μ relaxes from the patch's μ of the previous step, ``memory[0,
+row]`` (< 0: none, the steady μ(s_R)), over the step dt: μ = θ μ_before + (1 − θ) μ(s_R), θ =
+d_c / (d_c + dt max(s_R, s_0)); each evaluation writes its μ to ``memory[1, row]`` (μ_s for a
+patch out of contact: material entering is fresh), which the caller makes the next step's
+``memory[0]``. The flexibilities are blended with μ_s (CONTACT's ``simpflex`` with
+``fric%fstat()``), and with k0 > 0 the modified FASTSIM's slope reduction divides them by
+k = k0 (α∞ + (1 − α∞)/(1 + β ε)), ε = G π a_e b_e k0 C11 w / (4 μ N)
+(:mod:`railti.model.contact.tangential.fastsim_slope`): a_e, b_e the equivalent ellipse of the
+grid's contact elements (their count n_in, the extent in elements along x and y, the same for
+every patch of a fixed grid over ±scale·(a, b)), C11 from 1/C11 interpolated in a_e/b_e (an
+a_e/b_e outside the table sets ``outside``), w = √(ξ² + ν²), ν = η + φ a_e (η where |ν| < |η|).
 """
+
+import math
 
 import numpy as np  # no "from __future__ import annotations": Taichi reads the annotations
 
 from railti.kernels import BoundLaunch, Columns, runtime
 from railti.kernels.contact_table import PATCH_ROW, TRIG, geometry_of, normal_of
 from railti.kernels.fastsim_strips import COLUMN as FASTSIM
-from railti.kernels.fastsim_strips import ROW, solve_row
+from railti.kernels.fastsim_strips import ROW, _blend, solve_row
 from railti.kernels.wheel_sums import OUT, sum_wheel
 
 ti = runtime()
@@ -47,6 +69,16 @@ ti = runtime()
 KALKER = Columns(("ratio", "r11", "r22", "r23", "s11", "s22", "s23"))
 SETTINGS = Columns(("mu", "speed", "nx", "ny", "sx", "sy", "bound", "offset", "scaled", "blend", "k12", "k3", "lo",
                     "hi", "outside"))
+#: the friction law's row (module docstring): the law's kind (0 Coulomb, 1 linear, 2 rational,
+#: 3 exponential), μ_k, (f, s_h [m/s]) of its two terms (f2 = 0: one term), μ_s, the memory
+#: distance d_c [m] (0: none) and velocity s_0 [m/s], the time step dt [s]; the slope
+#: reduction's k0 (0: none), α∞, β, the grid's contact elements n_in and their extent along x
+#: and y [elements], G [Pa]
+LAW = Columns(("kind", "kinetic", "f1", "h1", "f2", "h2", "static", "memory", "velocity", "dt", "k0", "alpha",
+               "beta", "n_in", "length", "width", "G"))
+#: the codes of column ``kind``
+LAW_KINDS = {"coulomb": 0, "linear": 1, "rational": 2, "exponential": 3}
+_LN2 = math.log(2.0)
 
 
 @ti.func
@@ -127,26 +159,124 @@ def _pack_of(row, pk: ti.template(), approach: ti.template(), work: ti.template(
 
 
 @ti.func
-def _solve_of(i, pk: ti.template(), approach: ti.template(), trig: ti.template(), sums: ti.template(),
-              pick: ti.template(), power: ti.template(), work: ti.template(), settings: ti.template()):
-    """Loop 3: FASTSIM of wheelset i's patches in contact, their forces and power, its wheels' sums."""
+def _term(kind, second: ti.template(), f, r):
+    """One term f h(r) of a slip-velocity law of code ``kind`` (:data:`LAW_KINDS`), r = s / s_h,
+    as :meth:`railti.model.contact.friction.SlipVelocityLaw.mu` evaluates it (the rational
+    law's second term f / (1 + r²))."""
+    h = 0.0
+    if kind == 1:
+        h = f * ti.max(0.0, 1.0 - 0.5 * r)
+    elif kind == 2:
+        d = 1.0 + r
+        if ti.static(second):
+            d = 1.0 + r * r
+        h = f / d
+    else:
+        h = f * ti.exp(-_LN2 * r)
+    return h
+
+
+@ti.func
+def _slope(row, work: ti.template(), kalker: ti.template(), settings: ti.template(), law: ti.template(), mu):
+    """The slope reduction factor k of patch row ``row`` (module docstring) at the march's μ."""
+    a, b = work[row, FASTSIM.a], work[row, FASTSIM.b]
+    dx = 2.0 * work[row, FASTSIM.sx] * a / work[row, FASTSIM.nx]
+    dy = 2.0 * work[row, FASTSIM.sy] * b / work[row, FASTSIM.ny]
+    r = ti.sqrt(dx * dy * law[LAW.n_in] / math.pi)
+    length, width = dx * law[LAW.length], dy * law[LAW.width]
+    a_e, b_e = r * ti.sqrt(length / width), r * ti.sqrt(width / length)
+    g = a_e / b_e
+    if not (g >= settings[SETTINGS.lo] and g <= settings[SETTINGS.hi]):
+        settings[SETTINGS.outside] = 1.0
+    j, step = _interval(kalker, g)
+    inverse = kalker[KALKER.r11, 0]
+    if j >= 0:
+        inverse = step[0] + kalker[KALKER.r11, j]
+    C11 = 1.0 / inverse
+    xi, eta, phi = work[row, FASTSIM.xi], work[row, FASTSIM.eta], work[row, FASTSIM.phi]
+    nu_phi = eta + phi * a_e
+    if ti.abs(nu_phi) < ti.abs(eta):
+        nu_phi = eta
+    w = ti.sqrt(xi * xi + nu_phi * nu_phi)
+    k0, alpha = law[LAW.k0], law[LAW.alpha]
+    eps = law[LAW.G] * math.pi * a_e * b_e * k0 * C11 * w / (4.0 * mu * work[row, FASTSIM.N])
+    return k0 * (alpha + (1.0 - alpha) / (1.0 + law[LAW.beta] * eps))
+
+
+@ti.func
+def law_of(row, work: ti.template(), kalker: ti.template(), settings: ti.template(), law: ti.template(),
+           memory: ti.template()):
+    """The friction law on patch row ``row`` of ``work`` (packed, its flexibilities final):
+    its μ (module docstring) into the row and ``memory[1, row]``, its flexibilities blended with
+    μ_s (the row's blending then off) and divided by the slope reduction k."""
+    xi, eta = work[row, FASTSIM.xi], work[row, FASTSIM.eta]
+    s = settings[SETTINGS.speed] * ti.sqrt(xi * xi + eta * eta)
+    kind = ti.cast(law[LAW.kind], ti.i32)
+    mu = settings[SETTINGS.mu]
+    if kind > 0:
+        mu = law[LAW.kinetic] + _term(kind, False, law[LAW.f1], s / law[LAW.h1])
+        mu += _term(kind, True, law[LAW.f2], s / law[LAW.h2])
+        before = memory[0, row]
+        if law[LAW.memory] > 0.0 and before >= 0.0:
+            theta = law[LAW.memory] / (law[LAW.memory] + law[LAW.dt] * ti.max(s, law[LAW.velocity]))
+            mu = theta * before + (1.0 - theta) * mu
+    memory[1, row] = mu
+    work[row, FASTSIM.mu] = mu
+    L1, L2, L3 = work[row, FASTSIM.L1], work[row, FASTSIM.L2], work[row, FASTSIM.L3]
+    if work[row, FASTSIM.blend] > 0.5:
+        L1, L2, L3 = _blend(L1, L2, L3, work[row, FASTSIM.a], work[row, FASTSIM.b], work[row, FASTSIM.N],
+                            law[LAW.static], xi, eta, work[row, FASTSIM.phi])
+        work[row, FASTSIM.blend] = 0.0
+    if law[LAW.k0] > 0.0:
+        k = _slope(row, work, kalker, settings, law, mu)
+        L1, L2, L3 = L1 / k, L2 / k, L3 / k
+    work[row, FASTSIM.L1] = L1
+    work[row, FASTSIM.L2] = L2
+    work[row, FASTSIM.L3] = L3
+
+
+@ti.func
+def _solve_with(i, pk: ti.template(), approach: ti.template(), trig: ti.template(), sums: ti.template(),
+                pick: ti.template(), power: ti.template(), work: ti.template(), settings: ti.template(),
+                with_law: ti.template(), kalker: ti.template(), law: ti.template(), memory: ti.template()):
+    """:func:`_solve_of`, with the friction law (:func:`law_of`) where ``with_law``
+    (compile-time; without it nothing of the law is compiled)."""
     P = pk.shape[2]
     for c in range(2):
         for p in range(P):
             fx, fy, mz, pw = 0.0, 0.0, 0.0, 0.0
+            row = (i * 2 + c) * P + p
             if approach[i, c, p] > 0.0:
-                row = (i * 2 + c) * P + p
                 work[row, FASTSIM.L1] *= settings[SETTINGS.k12]
                 work[row, FASTSIM.L2] *= settings[SETTINGS.k12]
                 work[row, FASTSIM.L3] *= settings[SETTINGS.k3]
+                if ti.static(with_law):
+                    law_of(row, work, kalker, settings, law, memory)
                 solve_row(row, work, False, work)
                 fx, fy = work[row, FASTSIM.fx], work[row, FASTSIM.fy]
                 mz, pw = work[row, FASTSIM.mz], work[row, FASTSIM.power]
+            elif ti.static(with_law):
+                memory[1, row] = law[LAW.static]
             pk[i, c, p, PATCH_ROW.fx] = fx
             pk[i, c, p, PATCH_ROW.fy] = fy
             pk[i, c, p, PATCH_ROW.mz] = mz
             power[i, c, p] = pw
         sum_wheel(i, c, pk, approach, trig, sums, pick)
+
+
+@ti.func
+def _solve_of(i, pk: ti.template(), approach: ti.template(), trig: ti.template(), sums: ti.template(),
+              pick: ti.template(), power: ti.template(), work: ti.template(), settings: ti.template()):
+    """Loop 3: FASTSIM of wheelset i's patches in contact, their forces and power, its wheels' sums."""
+    _solve_with(i, pk, approach, trig, sums, pick, power, work, settings, False, settings, settings, settings)
+
+
+@ti.func
+def _solve_law_of(i, pk: ti.template(), approach: ti.template(), trig: ti.template(), sums: ti.template(),
+                  pick: ti.template(), power: ti.template(), work: ti.template(), kalker: ti.template(),
+                  settings: ti.template(), law: ti.template(), memory: ti.template()):
+    """Loop 3 with the friction law ``law`` and its ``memory`` (module docstring)."""
+    _solve_with(i, pk, approach, trig, sums, pick, power, work, settings, True, kalker, law, memory)
 
 
 @ti.kernel
@@ -199,6 +329,51 @@ def _evaluate(table: ti.types.ndarray(dtype=ti.f64, ndim=4), wheels: ti.types.nd
         _solve_of(i, pk, approach, trig, sums, pick, power, work, settings)
 
 
+@ti.kernel
+def _tangential_sums_law(pk: ti.types.ndarray(dtype=ti.f64, ndim=4), approach: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                         trig: ti.types.ndarray(dtype=ti.f64, ndim=4), sums: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                         pick: ti.types.ndarray(dtype=ti.f64, ndim=3), power: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                         work: ti.types.ndarray(dtype=ti.f64, ndim=2), kalker: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                         settings: ti.types.ndarray(dtype=ti.f64, ndim=1), law: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                         memory: ti.types.ndarray(dtype=ti.f64, ndim=2)):
+    # _tangential_sums with the friction law in its third loop
+    ti.loop_config(serialize=True)
+    for row in range(work.shape[0]):
+        _step_of(row, pk, approach, work, kalker, settings)
+    ti.loop_config(serialize=True)
+    for row in range(work.shape[0]):
+        _pack_of(row, pk, approach, work, kalker, settings)
+    ti.loop_config(serialize=True)
+    for i in range(pk.shape[0]):
+        _solve_law_of(i, pk, approach, trig, sums, pick, power, work, kalker, settings, law, memory)
+
+
+@ti.kernel
+def _evaluate_law(table: ti.types.ndarray(dtype=ti.f64, ndim=4), wheels: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                  patches: ti.types.ndarray(dtype=ti.f64, ndim=4), pk: ti.types.ndarray(dtype=ti.f64, ndim=4),
+                  approach: ti.types.ndarray(dtype=ti.f64, ndim=3), trig: ti.types.ndarray(dtype=ti.f64, ndim=4),
+                  sums: ti.types.ndarray(dtype=ti.f64, ndim=3), pick: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                  power: ti.types.ndarray(dtype=ti.f64, ndim=3), work: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                  kalker: ti.types.ndarray(dtype=ti.f64, ndim=2), settings: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                  law: ti.types.ndarray(dtype=ti.f64, ndim=1), memory: ti.types.ndarray(dtype=ti.f64, ndim=2)):
+    # _evaluate with the friction law in its last loop
+    ti.loop_config(serialize=True)
+    for i in range(wheels.shape[0]):
+        geometry_of(i, table, wheels, pk, approach, trig, patches)
+    ti.loop_config(serialize=True)
+    for i in range(wheels.shape[0]):
+        normal_of(i, wheels, patches, trig, approach, pk)
+    ti.loop_config(serialize=True)
+    for row in range(work.shape[0]):
+        _step_of(row, pk, approach, work, kalker, settings)
+    ti.loop_config(serialize=True)
+    for row in range(work.shape[0]):
+        _pack_of(row, pk, approach, work, kalker, settings)
+    ti.loop_config(serialize=True)
+    for i in range(pk.shape[0]):
+        _solve_law_of(i, pk, approach, trig, sums, pick, power, work, kalker, settings, law, memory)
+
+
 class TableFastsim:
     """The bound launch of :func:`_tangential_sums` on the buffers ``pk``, ``approach``,
     ``trig``, ``sums``, ``pick``, ``power`` (see the module docstring; the caller's, e.g.
@@ -211,11 +386,14 @@ class TableFastsim:
     flexibilities; :data:`railti.kernels.fastsim_strips.PARAMS`). ``__call__(speed)`` launches; returns False when a patch's a/b
     left the table (module docstring: the outputs are then not to be used). ``contact``: the
     :class:`railti.kernels.contact_table.TableContact` writing ``pk``, ``approach``, ``trig``,
-    for :meth:`evaluate` (the whole evaluation in one launch)."""
+    for :meth:`evaluate` (the whole evaluation in one launch). ``law`` (len(LAW),) and ``memory``
+    (2, nw · 2 · P), the caller's (module docstring), or None: Coulomb μ (the launches without
+    the law's code)."""
 
     def __init__(self, pk, approach, trig, sums, pick, power, *, ratios, inverse, lo: float, hi: float,
                  G: float, mu: float, grid: tuple[int, int], scale: tuple[float, float], bound: float,
-                 offset: float = 0.5, scaled: float = 1.0, blend: float = 0.0, contact=None):
+                 offset: float = 0.5, scaled: float = 1.0, blend: float = 0.0, contact=None, law=None,
+                 memory=None):
         nw, _, P, _ = pk.shape
         if sums.shape != (nw, 2, len(OUT)) or pick.shape != (nw, 2, len(PATCH_ROW)) or power.shape != (nw, 2, P) \
                 or trig.shape != (nw, 2, P, len(TRIG)) or approach.shape != (nw, 2, P) or P != 2:
@@ -230,12 +408,17 @@ class TableFastsim:
         self.settings[[S.mu, S.nx, S.ny, S.sx, S.sy, S.bound, S.offset, S.scaled, S.blend, S.k12, S.k3, S.lo, S.hi]] = \
             [mu, grid[0], grid[1], scale[0], scale[1], bound, offset, scaled, blend, 8.0 / (3.0 * G),
              np.pi / (4.0 * G), lo, hi]
-        self._launch = BoundLaunch(_tangential_sums, pk, approach, trig, sums, pick, power, self.work,
-                                   self.kalker, self.settings)
+        extra, tangential, whole = (), _tangential_sums, _evaluate
+        if law is not None:
+            if law.shape != (len(LAW),) or memory is None or memory.shape != (2, nw * 2 * P):
+                raise ValueError("table FASTSIM friction law: shapes do not match")
+            extra, tangential, whole = (law, memory), _tangential_sums_law, _evaluate_law
+        self._launch = BoundLaunch(tangential, pk, approach, trig, sums, pick, power, self.work, self.kalker,
+                                   self.settings, *extra)
         self._whole = None
         if contact is not None:
-            self._whole = BoundLaunch(_evaluate, contact.table, contact.wheels, contact.patches, pk, approach, trig,
-                                      sums, pick, power, self.work, self.kalker, self.settings)
+            self._whole = BoundLaunch(whole, contact.table, contact.wheels, contact.patches, pk, approach, trig,
+                                      sums, pick, power, self.work, self.kalker, self.settings, *extra)
 
     def __call__(self, speed: float) -> bool:
         self.settings[SETTINGS.speed] = speed

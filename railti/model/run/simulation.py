@@ -453,7 +453,8 @@ class Simulation:
                                self.tracks, self.groups, self.wheel_track.rail_origin)
         surfaces = SurfaceIrregularities(scenario, self.wheel_track.rail)
         self.contact = TabulatedContact(
-            self.table, self.material, tangential=c.tangential, mu=c.mu, fastsim_grid=c.fastsim_grid,
+            self.table, self.material, tangential=c.tangential, mu=c.friction or c.mu, fastsim_grid=c.fastsim_grid,
+            time_step=self.dt, slope_reduction=c.slope_reduction,
             rails=self.rails, rail_irregularity=surfaces.rail if surfaces.sections else None,
             wheel_irregularity=surfaces.wheel if surfaces.oor else None, rail_support=surfaces.rail_support())
         if c.exact_wheelsets:
@@ -724,7 +725,9 @@ class Simulation:
         k = 0
         try:
             self._check_table(0, t, contact)
+            end_step = self._table_contact().end_step
             for k in range(1, n_steps + 1):
+                end_step()          # a friction law's memory of the last step's contact
                 c0 = _contact_seconds(contact)
                 a = time.perf_counter()
                 with np.errstate(over="ignore", invalid="ignore"):
@@ -782,6 +785,11 @@ class Simulation:
         reset = getattr(self.contact, "reset", None)
         if reset is not None:
             reset()
+        self._table_contact().forget_friction()
+
+    def _table_contact(self) -> TabulatedContact:
+        """The tabulated contact (the exact contact model's, where there is one)."""
+        return getattr(self.contact, "tabulated", self.contact)
 
     def _end_of_step(self, kin: WheelsetKinematics, k: int) -> ContactForces:
         """The contact forces at the end of step k (k = 0: the initial state): the exact

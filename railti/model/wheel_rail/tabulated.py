@@ -119,7 +119,7 @@ from railti.errors import InputError, SolverError
 from railti.kernels import Columns
 from railti.kernels.contact_table import PATCH_ROW, TRIG
 from railti.kernels.wheel_sums import OUT as WHEEL_OUT
-from railti.model.contact.friction import DEFAULT_MU, Friction
+from railti.model.contact.friction import DEFAULT_MU, Friction, FrictionLaw
 from railti.model.contact.normal import hertz
 from railti.model.contact.tangential import names, theory
 from railti.model.materials import ContactMaterial
@@ -611,7 +611,7 @@ def _fused_fastsim(chosen, material: ContactMaterial, friction: Friction) -> dic
 
     table = kalker.table_at_nu(material.nu)
     return dict(ratios=table.ratios, inverse=table.inverse, lo=table.lo, hi=table.hi, G=material.G,
-                mu=friction.coulomb, grid=tuple(chosen.grid), scale=tuple(chosen.scale),
+                mu=friction.static, grid=tuple(chosen.grid), scale=tuple(chosen.scale),
                 bound=1.0 if o["traction_bound"] == "elliptic" else 0.0, offset=SPIN_OFFSETS[o["spin_offset"]],
                 scaled=1.0 if o["pressure_scale"] == "grid" else 0.0,
                 blend=1.0 if o["flexibility"] == "blended" else 0.0)
@@ -640,14 +640,18 @@ class TabulatedContact:
     start [m] and length [m] of the track-distance intervals outside which rail_irregularity
     is zero (u = x − start with 0 < u < length inside; None: it may be non-zero anywhere): an
     evaluation whose contacts are all outside them skips the provider (the table kernels,
-    FASTSIM and the sums then run as one launch). ``mu`` the friction coefficient;
-    ``fastsim_grid`` (nx, ny).
+    FASTSIM and the sums then run as one launch). ``mu`` the friction coefficient or a
+    :class:`~railti.model.contact.friction.Friction` (a slip-velocity law for FASTSIM, its
+    memory over ``time_step`` [s]: :mod:`railti.model.wheel_rail.table_friction`, with
+    ``slope_reduction`` (k0, α∞, β) or None; :meth:`end_step` after each time step's last
+    evaluation); ``fastsim_grid`` (nx, ny).
     """
 
     def __init__(self, table: ContactTable, material: ContactMaterial, *, tangential: str = "fastsim",
                  mu: float = DEFAULT_MU, fastsim_grid: tuple[int, int] = (20, 20),
                  rails: RailProvider | None = None, rail_irregularity: SurfaceProvider | None = None,
-                 wheel_irregularity: SurfaceProvider | None = None, rail_support: np.ndarray | None = None):
+                 wheel_irregularity: SurfaceProvider | None = None, rail_support: np.ndarray | None = None,
+                 time_step: float | None = None, slope_reduction=None):
         if tangential not in TANGENTIAL:
             raise InputError(f"contact.tangential must be one of {TANGENTIAL}, got {tangential!r}")
         grid = tuple(int(n) for n in fastsim_grid)
@@ -662,7 +666,18 @@ class TabulatedContact:
         self.grid = grid
         # the theory's batch for the patches in contact, bound here once (BatchSolve)
         chosen = theory(tangential, grid=grid)
-        self._creep = chosen.batch(material, friction)
+        self._friction = None   # railti.model.wheel_rail.table_friction.TableFriction: a law's state
+        if isinstance(friction, FrictionLaw) or slope_reduction is not None:
+            from railti.model.wheel_rail.table_friction import TableFriction
+
+            if chosen.name != "fastsim" or chosen.element_size is not None:
+                raise InputError(f"contact.tangential = {tangential!r}: a friction law or slope reduction "
+                                 "is solved by FASTSIM on its grid only")
+            self._friction = TableFriction(friction, time_step=time_step, grid=grid, scale=tuple(chosen.scale),
+                                           G=material.G, slope_reduction=slope_reduction)
+            self._options = chosen._kernel_options()
+        else:
+            self._creep = chosen.batch(material, friction)
         # FASTSIM as its batch solves it, in the kernel after the table's (None: the batch)
         self._fastsim = _fused_fastsim(chosen, material, friction)
         self._fused = None      # railti.kernels.table_fastsim.TableFastsim, built with the kernels
@@ -682,6 +697,24 @@ class TabulatedContact:
         self._sums = None       # railti.kernels.wheel_sums.WheelSums, built on first use
         self._kernel = None     # railti.kernels.contact_table.TableContact, built on first use
         self._inputs = self._rails_in = self._shift_out = self._surface_in = None   # views of its buffers
+
+    def end_step(self) -> None:
+        """After a time step's last evaluation: a friction law's memory of it for the next
+        step's (:meth:`railti.model.wheel_rail.table_friction.TableFriction.commit`)."""
+        if self._friction is not None:
+            self._friction.commit()
+
+    def forget_friction(self) -> None:
+        """A friction law's memory cleared (a run's start: steady μ)."""
+        if self._friction is not None:
+            self._friction.forget()
+
+    def patch_mu(self) -> np.ndarray | None:
+        """μ (nw, 2, P) of each patch slot in the last evaluation with a friction law (μ_s where
+        not in contact; a copy), None with Coulomb μ (``mu``)."""
+        if self._friction is None or self._friction.slip_law is None or not self._friction.memory.size:
+            return None
+        return self._friction.memory[1].reshape(-1, 2, N_PATCHES).copy()
 
     @property
     def last(self) -> ContactDetail | None:
@@ -858,9 +891,16 @@ class TabulatedContact:
             R = PATCH_ROW
             flat = pk.reshape(-1, len(R))
             rows = flat.take(on, axis=0)
-            totals = self._creep(rows[:, R.a], rows[:, R.b], rows[:, R.normal], rows[:, _CREEPAGE], V)
+            if self._friction is None:
+                totals = self._creep(rows[:, R.a], rows[:, R.b], rows[:, R.normal], rows[:, _CREEPAGE], V)
+            else:
+                self._friction.ensure(flat.shape[0])
+                totals = self._friction.solve(on, rows[:, R.a], rows[:, R.b], rows[:, R.normal], rows[:, _CREEPAGE],
+                                              V, self.material, self._options)
             flat[on, _FORCES] = totals[:, :3]
             flat_power[on] = totals[:, 3]
+        elif self._friction is not None:
+            self._friction.ensure(flat_power.size)[1] = self._friction.static
 
     def _count(self, t0: float, t1: float, t2: float, t3: float) -> None:
         """Add one evaluation's stage times [s] to ``times``: geometry t0–t1 and from t3 on,
@@ -898,8 +938,10 @@ class TabulatedContact:
             from railti.kernels.table_fastsim import TableFastsim
 
             sums = self._sums
+            law = {} if self._friction is None else dict(law=self._friction.law,
+                                                          memory=self._friction.ensure(nw * 2 * N_PATCHES))
             self._fused = TableFastsim(sums.pk, sums.approach, sums.trig, sums.out, sums.pick, self._power,
-                                       contact=g, **self._fastsim)
+                                       contact=g, **self._fastsim, **law)
         self._kernel = g
         return g
 

@@ -1,0 +1,137 @@
+"""The friction law of the run's table patches (Hertz + FASTSIM, :mod:`railti.model.wheel_rail.tabulated`):
+CONTACT's slip-velocity laws as its FASTSIM takes them, with a memory from time step to time
+step, and the modified FASTSIM's slope reduction.
+
+Per patch in contact (:mod:`railti.model.contact.tangential.fastsim_friction`): μ(s_R) of the
+law at the patch's rigid slip velocity s_R = V √(ξ² + η²) [m/s], the flexibilities blended
+with μ_s. CONTACT's FASTSIM has no memory (it solves one steady problem); a run is a sequence
+of them, and with a memory distance d_c > 0 [m] (CONTACT's MEMDST, MEM_S0) the patch's μ
+relaxes as CONTACT relaxes an element's in a transient TANG step (m_stang.f90), here one μ
+per patch slot over the time step dt: μ = θ μ_before + (1 − θ) μ(s_R), θ = d_c / (d_c + dt
+max(s_R, s_0)), μ_before the slot's μ at the end of the previous step (a convex combination:
+μ stays within μ_k … μ_s). The run's first evaluations take the steady μ(s_R) (the start is
+steady rolling: the fixed point of the relaxation); a slot out of contact at the end of a
+step enters again with μ_s (fresh material). Every evaluation of a step (the Runge–Kutta
+stages, the end of the step, a corrected one) relaxes from the same μ_before; :meth:`commit`
+after the step's last evaluation makes its μ the next step's.
+
+``slope_reduction`` (k0, α∞, β): the modified FASTSIM (:mod:`railti.model.contact.tangential.fastsim_slope`)
+at the march's μ, with Coulomb μ as with a law.
+
+The kernel (:mod:`railti.kernels.table_fastsim`, its ``law`` row and ``memory`` buffer) and
+:meth:`TableFriction.solve`, the NumPy formulation with FASTSIM's batch (the fallback where an
+ellipse leaves Kalker's table, and the reference path), share the state held here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from railti.errors import InputError
+from railti.kernels.table_fastsim import LAW, LAW_KINDS
+from railti.model.contact.friction import Friction, FrictionLaw, SlipVelocityLaw
+from railti.model.contact.tangential import fastsim, fastsim_friction, fastsim_slope
+
+def law_of(friction: Friction) -> SlipVelocityLaw | None:
+    """The slip-velocity law of ``friction``, None for Coulomb μ; InputError for what the table
+    patches' FASTSIM does not take (a profile, the temperature law, μ_s ≠ μ_k)."""
+    if not isinstance(friction, FrictionLaw):
+        friction.coulomb  # noqa: B018 -- one coefficient (InputError when μ_s != μ_k)
+        return None
+    law = friction.law
+    if not isinstance(law, SlipVelocityLaw):
+        # the profile and the temperature law: refused, with CONTACT's reason for the latter
+        fastsim_friction.check(friction, "the run's FASTSIM", profile=False)
+        raise InputError("the run's FASTSIM: this friction law is not supported")
+    return law
+
+
+class TableFriction:
+    """The state of the table patches' friction law (module docstring). ``friction`` a
+    :class:`~railti.model.contact.friction.Friction` (Coulomb μ: only with a slope reduction)
+    or a FrictionLaw with a slip-velocity law; time_step dt [s] (> 0 with a memory); grid (nx,
+    ny) and scale (sx, sy) of the FASTSIM grid over ±scale·(a, b); G [Pa]; slope_reduction
+    (k0, α∞, β) or None. ``law`` (len(LAW),) the kernel's row; ``memory`` (2, nw · 2 · P) after
+    :meth:`ensure`."""
+
+    def __init__(self, friction: Friction, *, time_step: float | None, grid: tuple[int, int],
+                 scale: tuple[float, float], G: float, slope_reduction=None):
+        self.friction = friction
+        self.slip_law = law_of(friction)
+        self.static = friction.static
+        self.slope_reduction = None if slope_reduction is None else fastsim_slope.check(slope_reduction)
+        law = self.slip_law
+        self.remembers = law is not None and law.memory_distance > 0.0
+        if self.remembers and not (time_step is not None and time_step > 0.0):
+            raise InputError(f"friction memory_distance = {law.memory_distance:g} m needs the run's time step")
+        self.dt = float(time_step) if time_step is not None else 0.0
+        row = np.zeros(len(LAW))
+        row[LAW.static], row[LAW.dt], row[LAW.G] = self.static, self.dt, G
+        row[LAW.h1] = row[LAW.h2] = 1.0       # a missing term: f = 0
+        if law is not None:
+            row[LAW.kind], row[LAW.kinetic] = LAW_KINDS[law.kind], law.kinetic
+            for k, (f, h) in enumerate(law.terms):
+                row[LAW.f1 + 2 * k], row[LAW.h1 + 2 * k] = f, h
+            row[LAW.memory], row[LAW.velocity] = law.memory_distance, law.memory_velocity
+        if self.slope_reduction is not None:
+            row[LAW.k0], row[LAW.alpha], row[LAW.beta] = self.slope_reduction
+            row[LAW.n_in], row[LAW.length], row[LAW.width] = _grid_contact_elements(grid, scale)
+        self.law = row
+        self.grid, self.scale = tuple(grid), tuple(scale)
+        self.memory = np.zeros((2, 0))
+
+    def ensure(self, slots: int) -> np.ndarray:
+        """``memory`` for ``slots`` patch slots (nw · 2 · P; a new one, without memory, when
+        their number changes)."""
+        if self.memory.shape[1] != slots:
+            self.memory = np.full((2, slots), -1.0)
+        return self.memory
+
+    def forget(self) -> None:
+        """No memory: the next evaluations take the steady μ(s_R) (a run's start)."""
+        self.memory[...] = -1.0
+
+    def commit(self) -> None:
+        """The last evaluation's μ becomes the memory of the next step's (module docstring)."""
+        if self.remembers:
+            self.memory[0] = self.memory[1]
+
+    def patch_mu(self, rows: np.ndarray, creepage: np.ndarray, speed: float) -> np.ndarray | float:
+        """μ (k,) of the patches in contact at the flat slot indices ``rows`` (k,) with
+        creepages (k, 3) at V [m/s] (Coulomb: μ); writes ``memory[1]`` (μ_s where not in
+        contact)."""
+        law = self.slip_law
+        self.memory[1] = self.static
+        if law is None:
+            return self.static
+        s = fastsim_friction.rigid_slip_velocity(creepage, speed)
+        mu = law.mu(s)
+        if self.remembers:
+            before = self.memory[0, rows]
+            mu = np.where(before >= 0.0, law.relax(before, s, self.dt), mu)
+        self.memory[1, rows] = mu
+        return mu
+
+    def solve(self, rows, a, b, normal_force, creepage, speed: float, material, options: dict) -> np.ndarray:
+        """FASTSIM's batch (:func:`railti.model.contact.tangential.fastsim.solve_batch`, its
+        ``options`` the theory's: bound, flexibility, spin_offset, pressure_scale) on the
+        patches in contact at slots ``rows`` (k,) with semi-axes a, b [m], N [N], creepages
+        (k, 3) at V [m/s], with this law: (k, 6) as the batch."""
+        mu = self.patch_mu(rows, creepage, speed)
+        nx, ny = self.grid
+        return fastsim.solve_batch(a, b, normal_force, creepage, mu, speed, material.G, material.nu, nx=nx, ny=ny,
+                                   scale=self.scale, mu_blend=self.static, slope_reduction=self.slope_reduction,
+                                   **options)
+
+
+def _grid_contact_elements(grid: tuple[int, int], scale: tuple[float, float]) -> tuple[int, int, int]:
+    """(count, extent along x, extent along y) [elements] of the contact elements of the nx ×
+    ny grid over ±scale·(a, b) (those whose centre lies inside the ellipse: the same for every
+    a, b), as :func:`railti.model.contact.tangential.fastsim_slope.grid_ellipse` counts them."""
+    nx, ny = grid
+    x, y = fastsim.element_centres(1.0, 1.0, nx, ny, scale)
+    inside = x[:, None] ** 2 + y[None, :] ** 2 < 1.0
+    ix, iy = np.nonzero(inside)
+    if not ix.size:
+        raise InputError(f"FASTSIM grid {nx} x {ny} over ±{scale} of the ellipse: no element inside it")
+    return int(inside.sum()), int(ix.max() - ix.min() + 1), int(iy.max() - iy.min() + 1)
