@@ -182,3 +182,26 @@ def test_scenario_keys_reach_the_contact():
     c = parse_scenario_text(scenario_text(contact=FALLING + "slope_reduction = [0.54, 0.02, 0.62]\n")).contact
     assert c.friction.law == SlipVelocityLaw("exponential", 0.2, ((0.2, 0.01),), memory_distance=1e-3)
     assert c.mu == 0.4 and c.slope_reduction == SLOPE
+
+
+@pytest.mark.parametrize("slope", ["", "slope_reduction = [0.54, 0.02, 0.62]\n"])
+def test_recorders_solve_the_patches_with_the_runs_friction(slope):
+    # the wear and patch recorders solve the run's patches again (TabulatedContact.fastsim_rows
+    # with patch_geometry's "mu"): on the run's own grid they give the run's forces (1e-12 of
+    # μ_s N; the slope factors from NumPy instead of the launch)
+    from railti.kernels.fastsim_strips import fastsim as kernel
+    from railti.model.run.simulation import Simulation
+
+    sim = Simulation(parse_scenario_text(scenario_text(track="[track.flexible]\nenabled = false",
+                                                       contact=FALLING + slope, run="distance = 0.3\ntime_step = 1.0e-4")))
+    assert sim.run(n_steps=3).error is None
+    table = sim.contact
+    g = table.patch_geometry()
+    on = g["in_contact"].reshape(-1)
+    pick = {k: v.reshape((-1,) + v.shape[3:])[on] for k, v in g.items()}
+    assert 0.2 <= pick["mu"].min() and pick["mu"].max() <= 0.4 and pick["mu"].min() < 0.39
+    rows = table.fastsim_rows(pick["a"], pick["b"], pick["normal"], pick["creepage"], pick["mu"], sim.vehicle.speed,
+                              grid=table.grid)
+    totals, _ = kernel(rows, *table.grid)
+    expected = table.last.patch_tangential.reshape(-1, 3)[on]
+    np.testing.assert_allclose(totals[:, :3], expected, rtol=0, atol=1e-12 * 0.4 * pick["normal"].max())

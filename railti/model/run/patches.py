@@ -112,11 +112,10 @@ def _fastsim(sim, table, pick: dict, nx: int, ny: int):
     """FASTSIM with its grids for the picked patches (one launch), with the run's options."""
     from railti.kernels.fastsim_strips import fastsim
     from railti.model.contact.tangential import theory
-    from railti.model.contact.tangential.fastsim import patch_rows
 
     method = theory("fastsim", grid=(nx, ny))
-    m = table.material
-    rows = patch_rows(pick["a"], pick["b"], pick["normal"], pick["creepage"], table.mu, sim.vehicle.speed,
-                      m.G, m.nu, scale=method.scale, **method._kernel_options())
+    # the run's friction: a friction law's μ of each patch (TabulatedContact.fastsim_rows)
+    rows = table.fastsim_rows(pick["a"], pick["b"], pick["normal"], pick["creepage"], pick.get("mu"),
+                              sim.vehicle.speed, grid=(nx, ny), scale=method.scale, **method._kernel_options())
     totals, grids = fastsim(rows, nx, ny, store_tractions=True)
     return grids, totals

@@ -124,6 +124,23 @@ class TableFriction:
                                    **options)
 
 
+    def rows(self, a, b, normal_force, creepage, mu, speed: float, material, *, grid: tuple[int, int],
+             scale: tuple[float, float], **options) -> np.ndarray:
+        """FASTSIM's parameter rows (:func:`railti.model.contact.tangential.fastsim.patch_rows`,
+        its ``options``) of patches solved again on a recorder's nx × ny ``grid`` over ±scale·(a,
+        b) with the μ (k,) each had in the run's evaluation (``mu``: TabulatedContact's
+        ``patch_geometry()["mu"]``, or a number): the flexibilities blended with μ_s and
+        slope-reduced as the run's."""
+        slope = None
+        if self.slope_reduction is not None:
+            a_e, b_e = np.array([fastsim_slope.grid_ellipse(float(ak), float(bk), grid[0], grid[1], scale)
+                                 for ak, bk in zip(np.atleast_1d(a), np.atleast_1d(b))]).reshape(-1, 2).T
+            slope = fastsim_slope.factor(self.slope_reduction, a_e, b_e, creepage, mu, normal_force, material.G,
+                                         material.nu)
+        return fastsim.patch_rows(a, b, normal_force, creepage, mu, speed, material.G, material.nu, scale=scale,
+                                  mu_blend=self.static, slope=slope, **options)
+
+
 def _grid_contact_elements(grid: tuple[int, int], scale: tuple[float, float]) -> tuple[int, int, int]:
     """(count, extent along x, extent along y) [elements] of the contact elements of the nx ×
     ny grid over ±scale·(a, b) (those whose centre lies inside the ellipse: the same for every

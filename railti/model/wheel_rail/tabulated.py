@@ -709,6 +709,21 @@ class TabulatedContact:
         if self._friction is not None:
             self._friction.forget()
 
+    def fastsim_rows(self, a, b, normal_force, creepage, mu, speed: float, *, grid: tuple[int, int],
+                     scale: tuple[float, float] = (1.0, 1.0), **options) -> np.ndarray:
+        """FASTSIM's parameter rows for the run's patches solved again on a recorder's ``grid``
+        (:func:`railti.model.contact.tangential.fastsim.patch_rows` and its ``options``) with
+        this contact's friction: ``mu`` (k,) the patches' μ of the evaluation
+        (:meth:`patch_geometry`'s "mu") with a friction law, else ignored (μ = ``mu`` of the
+        contact)."""
+        if self._friction is None:
+            from railti.model.contact.tangential.fastsim import patch_rows
+
+            m = self.material
+            return patch_rows(a, b, normal_force, creepage, self.mu, speed, m.G, m.nu, scale=scale, **options)
+        return self._friction.rows(a, b, normal_force, creepage, self.mu if mu is None else mu, speed, self.material,
+                                   grid=grid, scale=scale, **options)
+
     def patch_mu(self) -> np.ndarray | None:
         """μ (nw, 2, P) of each patch slot in the last evaluation with a friction law (μ_s where
         not in contact; a copy), None with Coulomb μ (``mu``)."""
@@ -742,8 +757,9 @@ class TabulatedContact:
         (valid until the next evaluation; copies): semi-axes a, b [m], normal [N], creepage
         (…, 3), contact_angle [rad], in_contact, y_rail and y_wheel [m] (profile coordinates),
         rolling_radius R [m], x [m] the track distance of the contact, alpha [rad] the wheel's
-        material angle there — what a wear map of the rail and of the wheel needs. None before
-        the first evaluation."""
+        material angle there — what a wear map of the rail and of the wheel needs; with a
+        friction law "mu", each slot's μ (:meth:`fastsim_rows`). None before the first
+        evaluation."""
         g = self._kernel
         if g is None:
             return None
@@ -752,7 +768,8 @@ class TabulatedContact:
         rows, _pc = self.table.interpolate(self._shift_out[1])       # (nw, 2, 3 + P m + 1)
         patch_cols = rows[..., 3:3 + P * m].reshape(rows.shape[:2] + (P, m))
         x, _y_rail, alpha = (self._surface_in[k] for k in range(3))
-        return dict(a=pk[..., R.a].copy(), b=pk[..., R.b].copy(), normal=pk[..., R.normal].copy(),
+        mu = self.patch_mu()
+        return ({} if mu is None else {"mu": mu}) | dict(a=pk[..., R.a].copy(), b=pk[..., R.b].copy(), normal=pk[..., R.normal].copy(),
                     creepage=pk[..., _CREEPAGE].copy(), contact_angle=pk[..., R.contact_angle].copy(),
                     in_contact=g.approach > 0.0, y_rail=pk[..., R.y_rail].copy(),
                     y_wheel=patch_cols[..., _C["y_wheel"]].copy(),
