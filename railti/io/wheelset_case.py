@@ -138,17 +138,36 @@ class WheelsetCase:
 
 def _friction(t: Table, tangential: str):
     """[contact]'s friction_law (a slip-velocity law for FASTSIM or TANG), mu_by_angle (Coulomb
-    μ per patch at its contact angle) or None (Coulomb mu); the temperature law and
-    mu_profile are not for ``railti wheelset``."""
+    μ per patch at its contact angle), friction_law = "temperature" for TANG (its bodies
+    from [temperature]: :func:`_heat_bodies`) or None (Coulomb mu); mu_profile is not for
+    ``railti wheelset``."""
     if t.has("mu_by_angle"):
         return _mu_by_angle(t)
     if t.has("mu_profile"):
         raise t.error("mu_profile", "μ across the patch is a setting of railti contact; not used by "
                                     "railti wheelset (give mu or a friction_law)")
-    if t.string("friction_law", "coulomb") == "temperature":
-        raise t.error("friction_law", "\"temperature\" needs the surface temperature of the patch "
-                                      "(railti contact's [temperature]); not in railti wheelset")
+    if t.string("friction_law", "coulomb") == "temperature" and tangential != "exact":
+        raise t.error("friction_law", "\"temperature\" is solved by TANG (tangential = \"exact\"); "
+                                      "FASTSIM has none, as CONTACT's input check refuses L = 6 with its "
+                                      "FASTSIM (\"Temperature dep. friction not supported for FASTSIM\"); "
+                                      f"the case uses tangential = {tangential!r}")
     return read_friction_law(t, tangential)
+
+
+def _heat_bodies(t: Table, friction, temperature: "Temperature | None"):
+    """``friction`` with a temperature law given [temperature]'s bodies (their surface
+    temperature sets μ, CONTACT's L = 6); other friction as it is."""
+    from dataclasses import replace
+
+    from railti.model.contact.friction import FrictionLaw, TemperatureLaw
+
+    law = getattr(friction, "law", None)
+    if not isinstance(law, TemperatureLaw):
+        return friction
+    if temperature is None:
+        raise t.error("friction_law", "\"temperature\" needs a [temperature] table (the bodies' thermal "
+                                      "constants; an empty one takes steel at 20 °C)")
+    return FrictionLaw.make(replace(law, wheel=temperature.wheel, rail=temperature.rail))
 
 
 def _mu_by_angle(t: Table):
@@ -327,6 +346,7 @@ def parse_wheelset_case(data: dict, source: str = "", base: Path = Path("."),
                                       f"{' or '.join(map(repr, names(grid_result=True)))}, the case "
                                       f"has {tangential!r}")
     temperature = _per_element(top, "temperature", normal, tangential, read_temperature)
+    friction = _heat_bodies(contact, friction, temperature)
     subsurface = _per_element(top, "subsurface", normal, tangential,
                               lambda t: read_subsurface(t, points=False))
     top.done()

@@ -77,10 +77,13 @@ def strip_mu(friction: Friction, y: np.ndarray, creepage, speed: float) -> np.nd
 
 def without_memory(friction: Friction) -> Friction:
     """``friction`` with a slip-velocity law's memory distance set to 0 (FASTSIM's estimate
-    for a TANG solve with memory)."""
+    for a TANG solve with memory); a temperature law (not FASTSIM's): Coulomb at its μ of
+    cold material, μ_ref (CONTACT's FSTAT = FREF)."""
     from dataclasses import replace
 
     law = getattr(friction, "law", None)
+    if isinstance(law, TemperatureLaw):
+        return Friction(law.cold)
     if law is None or law.memory_distance == 0.0:
         return friction
     return replace(friction, law=replace(law, memory_distance=0.0))
