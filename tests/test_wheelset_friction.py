@@ -113,7 +113,7 @@ def test_case_reads_the_law_in_si():
     ('friction_law = "linear"\nmu_kinetic = 0.2\nf1 = -0.1\nslip_half1 = 0.01\n', "f1"),
     ('friction_law = "linear"\nmu_kinetic = 0.2\nf1 = 0.1\nslip_half1 = 0.0\n', "slip_half1"),
     (LAW + "mu = 0.3\n", "mu"),
-    ("mu_profile = [[0.0, 0.3]]\n", "mu_profile"),
+    # (mu_profile is a key of railti wheelset now: tests/test_wheelset_mu_profile.py)
     (LAW.replace('tangential = "fastsim"', "") + 'tangential = "linear"\n', "friction_law"),
 ])
 def test_case_errors_name_the_key(extra, key):

@@ -494,8 +494,9 @@ def _friction_law(t: Table, method: str, problem: str, exact: dict, *, with_mu: 
         raise t.error(key, f"only method \"exact\" (TANG) and \"fastsim\" solve a varying friction "
                            f"coefficient; the case uses method {method!r}")
     if method == "fastsim" and kind == "temperature":
-        raise t.error(key, "FASTSIM has no temperature-dependent friction (nor has CONTACT's); "
-                           "use method \"exact\"")
+        raise t.error(key, "temperature-dependent friction is not supported for FASTSIM (as in CONTACT, "
+                           "whose input check refuses L = 6 with its FASTSIM, m_sinput.f90); use method "
+                           "\"exact\"")
     if method == "fastsim" and not fastsim_memory and t.has("memory_distance") \
             and t.number("memory_distance", ge=0.0) > 0.0:
         raise t.error("memory_distance", "FASTSIM takes the steady μ of the patch's rigid slip "

@@ -24,7 +24,10 @@ track, one or more positions. All values SI; unknown keys and sections are error
                   [tangential], CONTACT's slip-velocity laws: FASTSIM takes μ at each patch's
                   rigid slip velocity, TANG per element); or mu_by_angle = [[contact
                   angle [rad], mu], ...] (Coulomb μ per patch at its contact angle, positive
-                  towards the track centre: e.g. a lubricated gauge face);
+                  towards the track centre: e.g. a lubricated gauge face); or mu_profile =
+                  [[y_rail [m], mu], ...] (Coulomb μ across the rail profile within each
+                  patch: FASTSIM per strip, TANG per grid row); or (TANG, with
+                  [temperature]) friction_law = "temperature";
                   element_size [m]; spin = "uniform" | "local" (TANG: the reference point's
                   spin over the patch, or each element's own); combine_distance [m]
                   (exact normal: patches closer than this share one grid)
@@ -138,14 +141,13 @@ class WheelsetCase:
 
 def _friction(t: Table, tangential: str):
     """[contact]'s friction_law (a slip-velocity law for FASTSIM or TANG), mu_by_angle (Coulomb
-    μ per patch at its contact angle), friction_law = "temperature" for TANG (its bodies
-    from [temperature]: :func:`_heat_bodies`) or None (Coulomb mu); mu_profile is not for
-    ``railti wheelset``."""
+    μ per patch at its contact angle), mu_profile (Coulomb μ across the rail profile within
+    each patch), friction_law = "temperature" for TANG (its bodies from [temperature]:
+    :func:`_heat_bodies`) or None (Coulomb mu)."""
     if t.has("mu_by_angle"):
         return _mu_by_angle(t)
     if t.has("mu_profile"):
-        raise t.error("mu_profile", "μ across the patch is a setting of railti contact; not used by "
-                                    "railti wheelset (give mu or a friction_law)")
+        return _mu_profile(t, tangential)
     if t.string("friction_law", "coulomb") == "temperature" and tangential != "exact":
         raise t.error("friction_law", "\"temperature\" is solved by TANG (tangential = \"exact\"); "
                                       "FASTSIM has none, as CONTACT's input check refuses L = 6 with its "
@@ -170,12 +172,41 @@ def _heat_bodies(t: Table, friction, temperature: "Temperature | None"):
     return FrictionLaw.make(replace(law, wheel=temperature.wheel, rail=temperature.rail))
 
 
+def read_mu_profile(t: Table, tangential: str, where: str):
+    """mu_profile = [[y_rail [m], mu], ...]: Coulomb μ across the rail profile within each
+    patch, per FASTSIM strip and TANG grid row
+    (:class:`~railti.model.contact.friction.FrictionAcrossProfile`; also the scenario's);
+    not with a friction_law, mu or mu_by_angle; ``where`` the tangential theories that take it."""
+    from railti.model.contact.friction import FrictionAcrossProfile
+
+    for other in ("friction_law", "mu", "mu_by_angle"):
+        if t.has(other):
+            raise t.error(other, "with mu_profile (μ across the rail profile): give one of them")
+    if tangential not in where:
+        raise t.error("mu_profile", f"μ per strip or grid row is solved by tangential = "
+                                    f"{' or '.join(map(repr, where))}; the case uses {tangential!r}")
+    table = t.raw("mu_profile")
+    if not isinstance(table, list) or not table or not all(isinstance(r, list) and len(r) == 2 for r in table):
+        raise t.error("mu_profile", f"must be a list of pairs [y_rail [m], mu], got {table!r}")
+    y = [t.check_number("mu_profile", r[0], ge=-0.2, le=0.2, why="rail profile coordinate y_rail [m]") for r in table]
+    mu = [t.check_number("mu_profile", r[1], gt=MU_LIMITS[0], le=MU_LIMITS[1], why="friction coefficient")
+          for r in table]
+    if any(b <= a for a, b in zip(y, y[1:])):
+        raise t.error("mu_profile", "the y_rail values must be strictly increasing")
+    return FrictionAcrossProfile.make(y, mu)
+
+
+def _mu_profile(t: Table, tangential: str):
+    """[contact] mu_profile of ``railti wheelset``: FASTSIM's strips, TANG's grid rows."""
+    return read_mu_profile(t, tangential, ("fastsim", "exact"))
+
+
 def _mu_by_angle(t: Table):
     """mu_by_angle = [[contact angle [rad], mu], ...]: Coulomb μ across the rail profile
     (:class:`~railti.model.contact.friction.FrictionAcrossRail`), not with a friction_law or mu."""
     from railti.model.contact.friction import FrictionAcrossRail
 
-    for other in ("friction_law", "mu"):
+    for other in ("friction_law", "mu", "mu_profile"):
         if t.has(other):
             raise t.error(other, "with mu_by_angle (μ across the rail profile): give one of them")
     table = t.raw("mu_by_angle")

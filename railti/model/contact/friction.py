@@ -313,10 +313,48 @@ class FrictionAcrossRail(Friction):
         raise InputError("mu_by_angle gives μ per wheel–rail patch (railti wheelset); this solve has no patch angle")
 
 
-def on_patch(friction, contact_angle: float):
-    """The friction of one wheel–rail patch at ``contact_angle`` [rad]: μ there for a
-    :class:`FrictionAcrossRail`, else ``friction`` itself."""
-    return friction.at(contact_angle) if isinstance(friction, FrictionAcrossRail) else friction
+@dataclass(frozen=True)
+class FrictionAcrossProfile(Friction):
+    """Coulomb μ varying across the rail profile within each wheel–rail patch (e.g. a
+    lubricated gauge corner): a table μ(y_r) over the rail profile's lateral coordinate y_r
+    [m] (the patches' ``y_rail``: the left-type track frame's lateral coordinate from the
+    rail's origin, towards the field side), linear between its points, constant beyond.
+    Each patch gets a :class:`FrictionProfile` in its own tangent coordinate s (towards the
+    field side; its grid's y, FASTSIM's strips), y_r = y_rail + s cos γ at its reference
+    point's y_rail and contact angle γ — the same interpolation (the map is affine).
+    static = kinetic = the table's largest μ (messages and bounds)."""
+
+    y: tuple[float, ...] = ()
+    values: tuple[float, ...] = ()
+
+    @classmethod
+    def make(cls, y, values) -> "FrictionAcrossProfile":
+        profile = FrictionProfile(tuple(float(v) for v in y), tuple(float(v) for v in values))
+        return cls(max(profile.mu), max(profile.mu), y=profile.y, values=profile.mu)
+
+    def at_patch(self, y_rail: float, contact_angle: float) -> FrictionLaw:
+        """The profile of a patch at ``y_rail`` [m] with contact angle γ [rad], in its tangent
+        coordinate s = (y_r − y_rail) / cos γ."""
+        c = math.cos(contact_angle)
+        return FrictionLaw.make(profile=FrictionProfile(tuple((v - y_rail) / c for v in self.y), self.values))
+
+    @property
+    def coulomb(self) -> float:
+        raise InputError("mu_profile gives μ across each wheel–rail patch (railti wheelset, run); this solve "
+                         "has no patch position")
+
+
+def on_patch(friction, contact_angle: float, y_rail: float | None = None):
+    """The friction of one wheel–rail patch at ``contact_angle`` [rad] and rail profile
+    coordinate ``y_rail`` [m]: μ there for a :class:`FrictionAcrossRail`, its profile for a
+    :class:`FrictionAcrossProfile`, else ``friction`` itself."""
+    if isinstance(friction, FrictionAcrossRail):
+        return friction.at(contact_angle)
+    if isinstance(friction, FrictionAcrossProfile):
+        if y_rail is None:
+            raise InputError("mu_profile: the patch's rail profile coordinate is needed")
+        return friction.at_patch(y_rail, contact_angle)
+    return friction
 
 
 def friction_summary(friction: Friction) -> dict:
@@ -336,4 +374,6 @@ def friction_summary(friction: Friction) -> dict:
         out["mu_by_angle"] = [[a, mu] for a, mu in zip(friction.angles, friction.values)]
     if profile is not None:
         out["mu_profile"] = [[y, mu] for y, mu in zip(profile.y, profile.mu)]
+    if isinstance(friction, FrictionAcrossProfile):
+        out["mu_profile"] = [[y, mu] for y, mu in zip(friction.y, friction.values)]
     return out

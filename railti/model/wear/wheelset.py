@@ -108,7 +108,7 @@ class WheelsetWear:
         for p in result.patches:
             if p.normal_force <= 0:
                 continue
-            res = patch_result(p, self.material, on_patch(self.mu, p.contact_angle), self.element_size)
+            res = patch_result(p, self.material, on_patch(self.mu, p.contact_angle, p.y_rail), self.element_size)
             wear = self.law.evaluate(from_result(res, p.speed))
             patches.append(wear)
             total += float(wear.volume_rate)

@@ -40,7 +40,8 @@ import numpy as np
 
 from railti.errors import InputError, SolverError
 from railti.model.wheel_rail import compiled_forces
-from railti.model.contact.friction import DEFAULT_MU, Friction, FrictionAcrossRail, FrictionLaw, on_patch
+from railti.model.contact.friction import (DEFAULT_MU, Friction, FrictionAcrossProfile, FrictionAcrossRail, FrictionLaw,
+                                          on_patch)
 from railti.model.contact.problem import ContactProblem, Kinematics, Surface
 from railti.model.contact.tangential import THEORIES, TangentialTheory, theory, theory_class
 from railti.model.contact.normal import hertz
@@ -184,7 +185,7 @@ def solve_wheelset(track: Track, material: ContactMaterial, pose: Pose, motion: 
         if vertical_force is None:
             _check_penetration(side, pose_m.vertical, candidates)
     if settings.normal == "hertz" and compiled and settings.tangential == compiled_forces.TANGENTIAL \
-            and not isinstance(settings.mu, (FrictionLaw, FrictionAcrossRail)):   # the compiled one: one μ
+            and not isinstance(settings.mu, (FrictionLaw, FrictionAcrossRail, FrictionAcrossProfile)):   # the compiled one: one μ
         solved = compiled_forces.solve(
             search, material, settings.mu, settings.element_size,
             [state[side]["motion"] for side in wheels], [state[side]["tilt"] for side in wheels],
@@ -430,13 +431,23 @@ def _creep(patches: list[Patch], material: ContactMaterial, settings: ContactSet
         for mu, group in groups.items():
             _creep(group, material, replace(settings, mu=mu), slopes, method)
         return
+    if isinstance(settings.mu, FrictionAcrossProfile):   # μ per strip: each patch its own profile
+        from dataclasses import replace
+
+        for p in patches:
+            _creep([p], material, replace(settings, mu=settings.mu.at_patch(p.y_rail, p.contact_angle)), slopes,
+                   method)
+        return
     method = creep_theory(settings.tangential, settings.element_size) if method is None else method
-    key = (id(method), id(material), settings.mu)
-    solve = _BATCHES.get(key)
-    if solve is None or solve[0] is not material:
-        solve = _BATCHES[key] = (material, method.batch(material, settings.mu) if method.batched
-                                 else _one_by_one(method, material, settings.mu))
-    solve = solve[1]
+    if isinstance(settings.mu, FrictionLaw) and settings.mu.profile is not None:   # a patch's own: not cached
+        solve = _one_by_one(method, material, settings.mu)
+    else:
+        key = (id(method), id(material), settings.mu)
+        solve = _BATCHES.get(key)
+        if solve is None or solve[0] is not material:
+            solve = _BATCHES[key] = (material, method.batch(material, settings.mu) if method.batched
+                                     else _one_by_one(method, material, settings.mu))
+        solve = solve[1]
     scales = (1.0, 1.0 + compiled_forces.SLOPE_STEP) if slopes else (1.0,)
     grow = [f ** (1.0 / 3.0) for f in scales]
     totals = solve([p.a * g for g in grow for p in patches], [p.b * g for g in grow for p in patches],
@@ -618,7 +629,7 @@ def _tangential(track, job, grid_h_n, sol, material, settings, warm):
     if settings.spin == "local":
         _velocity, omega = wheelset_velocities(track, pose, motion)
         spin = (normals @ omega) / p.speed
-    res = method.solve(ContactProblem(surface, material, on_patch(settings.mu, p.contact_angle),
+    res = method.solve(ContactProblem(surface, material, on_patch(settings.mu, p.contact_angle, p.y_rail),
                                       Kinematics(creepage=p.creepage, speed=p.speed,
                                                  spin_field=spin, warm=warm)))
     p.fx, p.fs, p.mn, p.n_adhesion = res.fx, res.fy, res.mz, res.n_adhesion
@@ -637,8 +648,11 @@ def _strip_fastsim(p: Patch, grid, sol, material: ContactMaterial, settings: Con
 
     from railti.model.contact.tangential import fastsim_friction
 
-    friction = fastsim_friction.check(on_patch(settings.mu, p.contact_angle), profile=False)
-    mu = float(np.reshape(fastsim_friction.patch_mu(friction, p.creepage, p.speed)[0], -1)[0])
+    friction = fastsim_friction.check(on_patch(settings.mu, p.contact_angle, p.y_rail))
+    if isinstance(friction, FrictionLaw) and friction.law is None:   # mu_profile: μ per strip (grid column)
+        mu = friction.profile.columns(grid.y)
+    else:
+        mu = float(np.reshape(fastsim_friction.patch_mu(friction, p.creepage, p.speed)[0], -1)[0])
     f = strip_march.solve(grid, sol.pressure, p.creepage, mu, p.speed, material.G, material.nu)
     p.fx, p.fs, p.mn, p.n_adhesion = f.fx, f.fy, f.mz, f.n_adhesion
     p.a, p.b = f.a, f.b

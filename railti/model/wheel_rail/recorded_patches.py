@@ -81,7 +81,7 @@ def _hertz(material, settings, p, name: str, title: str, d: float) -> PatchField
     method = creep_theory(settings.tangential, d)
     if method.grid_result and method.geometry == "ellipse":
         res = method.solve(ContactProblem(Ellipse(p.a, p.b, p.normal_force), material,
-                                          on_patch(settings.mu, p.contact_angle),
+                                          on_patch(settings.mu, p.contact_angle, p.y_rail),
                                           Kinematics(creepage=p.creepage, speed=p.speed)))
         return PatchFields.of_result(name, f"Hertz + {title}", res, a=p.a, b=p.b)
     (nx,), (ny,) = strips([p.a], [p.b], d)

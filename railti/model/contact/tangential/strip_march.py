@@ -27,7 +27,7 @@ equivalent ellipse's three, or those given.)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -63,7 +63,8 @@ def solve(grid: Grid, pressure: np.ndarray, creepage, mu: float, speed: float, G
           nu: float, flexibility: tuple[float, float, float] | None = None, *,
           spin_offset: str = "dx/6", reference: bool = False) -> StripFastsim:
     """FASTSIM on the pressure (nx, ny) [Pa] of ``grid`` for the creepages (ξ, η, φ)
-    [-, -, 1/m], friction coefficient mu, rolling speed [m/s] and combined G [Pa], ν;
+    [-, -, 1/m], friction coefficient mu (a number, or one per strip (ny,): the bound μ_j
+    p_n of strip j), rolling speed [m/s] and combined G [Pa], ν;
     ``flexibility``: (L1, L2, L3) [m³/N] to use instead of the equivalent ellipse's;
     ``spin_offset``: where along the step the spin's lateral slip is taken, as FASTSIM's
     (:data:`fastsim.SPIN_OFFSETS`: CONTACT's "dx/6" by default, or "dx/2"). The march
@@ -84,8 +85,14 @@ def solve(grid: Grid, pressure: np.ndarray, creepage, mu: float, speed: float, G
     if spin_offset not in fastsim.SPIN_OFFSETS:
         raise InputError(f"FASTSIM spin_offset must be one of {tuple(fastsim.SPIN_OFFSETS)}, got {spin_offset!r}")
     offset = fastsim.SPIN_OFFSETS[spin_offset]
+    given = pressure
+    if np.ndim(mu):                 # μ per strip: the march's bound μ p_n with μ = 1 on μ_j p_n
+        mu = np.asarray(mu, dtype=np.float64)
+        if mu.shape != (grid.ny,):
+            raise InputError(f"FASTSIM: μ per strip must have shape ({grid.ny},), got {mu.shape}")
+        pressure, mu = np.ascontiguousarray(pressure * mu[None, :]), 1.0
     if reference:
-        return _march_numpy(grid, pressure, contact, creepage, mu, speed, a, b, L, offset)
+        return replace(_march_numpy(grid, pressure, contact, creepage, mu, speed, a, b, L, offset), pressure=given)
     from railti.kernels import strip_march as kernel
 
     params = np.array([grid.x0, grid.dx, grid.y0, grid.dy, *creepage, mu, *L, speed, offset])
@@ -97,7 +104,7 @@ def solve(grid: Grid, pressure: np.ndarray, creepage, mu: float, speed: float, G
         fx=float(totals[T.fx]), fy=float(totals[T.fy]), mz=float(totals[T.mz]),
         frictional_power=float(totals[T.power]), n_contact=n_con, n_adhesion=n_adh,
         n_slip=n_con - n_adh, x=grid.x, y=grid.y, px=px, py=py,
-        state=fields[F.state].astype(np.int8), pressure=pressure, sx=sx, sy=sy,
+        state=fields[F.state].astype(np.int8), pressure=given, sx=sx, sy=sy,
         power_density=-(px * sx + py * sy), a=a, b=b, flexibility=L)
 
 
