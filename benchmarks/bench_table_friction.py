@@ -7,12 +7,14 @@ one slot lifted off), FASTSIM on 20 × 20 with CONTACT's options, V = 30 m/s. Va
 its bound launch (:class:`railti.kernels.BoundLaunch`, the run's path) on the same buffers'
 copies:
 
-* ``base``: the Coulomb kernel as it was before the friction laws (its source from git
-  ``36d71cb:railti/kernels/table_fastsim.py``, loaded as a module of its own);
+* ``base``: the Coulomb kernel as it was before the friction laws (its source and that of
+  the FASTSIM march from git ``36d71cb:railti/kernels/{table_fastsim,fastsim_strips}.py``,
+  loaded as modules of their own);
 * ``coulomb``: the Coulomb kernel now (must not be slower: the same code compiled);
 * ``exponential``: CONTACT's exponential law (μ_k = 0.2, f1 = 0.15, s_h = 0.05 m/s);
 * ``memory``: the same with a memory distance of 1 mm (dt = 1e-4 s);
-* ``slope``: the law with the modified FASTSIM's slope reduction (0.54, 0.02, 0.62).
+* ``slope``: the law with the modified FASTSIM's slope reduction (0.54, 0.02, 0.62);
+* ``profile``: μ across the rail profile (0.4 to 0.1 across 2 mm), μ per strip.
 
 Each round calls every variant once, in a new random order; medians of wall and thread CPU
 time per launch and, per variant, the median of its paired ratio to ``base`` in the same
@@ -46,36 +48,51 @@ BASE_COMMIT = "36d71cb"
 G, NU, V = 8.2e10, 0.28, 30.0
 
 
-def _base_module():
-    """The table FASTSIM module of BASE_COMMIT, imported under its own name."""
-    src = subprocess.run(["git", "-C", str(ROOT), "show", f"{BASE_COMMIT}:railti/kernels/table_fastsim.py"],
-                         check=True, capture_output=True, text=True).stdout
-    path = Path(tempfile.mkdtemp()) / "table_fastsim_base.py"
+def _load(name: str, src: str):
+    """Module ``name`` from the source text ``src``."""
+    path = Path(tempfile.mkdtemp()) / f"{name}.py"
     path.write_text(src)
-    spec = importlib.util.spec_from_file_location("table_fastsim_base", path)
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
+
+
+def _base_module():
+    """The table FASTSIM module of BASE_COMMIT with the FASTSIM march of BASE_COMMIT, each
+    imported under a name of its own."""
+    def show(path):
+        return subprocess.run(["git", "-C", str(ROOT), "show", f"{BASE_COMMIT}:{path}"], check=True,
+                              capture_output=True, text=True).stdout
+
+    _load("fastsim_strips_base", show("railti/kernels/fastsim_strips.py"))
+    src = show("railti/kernels/table_fastsim.py").replace("from railti.kernels.fastsim_strips import",
+                                                          "from fastsim_strips_base import")
+    return _load("table_fastsim_base", src)
 
 
 def _variants():
     from test_table_fastsim import _patches
 
     from railti.kernels import table_fastsim
+    from railti.kernels.contact_table import PATCH_ROW
     from railti.kernels.wheel_sums import WheelSums
-    from railti.model.contact.friction import FrictionLaw, SlipVelocityLaw
+    from railti.model.contact.friction import FrictionAcrossProfile, FrictionLaw, SlipVelocityLaw
     from railti.model.contact.tangential import kalker
     from railti.model.wheel_rail.table_friction import TableFriction
 
     rng = np.random.default_rng(3)
     nw = 4
     pk, approach, trig = _patches(rng, nw, rng.uniform(0.2, 5.0, nw * 4))
+    pk[..., PATCH_ROW.y_rail] = rng.uniform(-3e-3, 3e-3, pk.shape[:3])    # patches across the profile's step
     table = kalker.table_at_nu(NU)
     law = FrictionLaw.make(SlipVelocityLaw("exponential", 0.2, ((0.15, 0.05),)))
     remembering = FrictionLaw.make(SlipVelocityLaw("exponential", 0.2, ((0.15, 0.05),), memory_distance=1e-3))
     cases = {"base": (_base_module(), None, None), "coulomb": (table_fastsim, None, None),
              "exponential": (table_fastsim, law, None), "memory": (table_fastsim, remembering, None),
-             "slope": (table_fastsim, law, (0.54, 0.02, 0.62))}
+             "slope": (table_fastsim, law, (0.54, 0.02, 0.62)),
+             "profile": (table_fastsim, FrictionAcrossProfile.make((-1e-3, 1e-3), (0.4, 0.1)), None)}
     out = {}
     for name, (module, friction, slope) in cases.items():
         sums = WheelSums(nw)
@@ -85,13 +102,13 @@ def _variants():
         if friction is not None:
             state = TableFriction(friction, time_step=1e-4, grid=(20, 20), scale=(1.0, 1.0), G=G,
                                   slope_reduction=slope)
-            extra = dict(law=state.law, memory=state.ensure(nw * 4))
+            extra = dict(law=state.law, memory=state.ensure(nw * 4), strip_mu=state.strip_mu)
         fused = module.TableFastsim(sums.pk, sums.approach, sums.trig, sums.out, sums.pick, power,
                                     ratios=table.ratios, inverse=table.inverse, lo=table.lo, hi=table.hi, G=G,
                                     mu=0.3 if friction is None else friction.static, grid=(20, 20),
                                     scale=(1.0, 1.0), bound=0.0, offset=1.0 / 6.0, scaled=1.0, blend=1.0, **extra)
         assert fused(V)      # compiled, bound, warm
-        if friction is not None and friction.law.memory_distance > 0:
+        if getattr(getattr(friction, "law", None), "memory_distance", 0.0) > 0:
             extra["memory"][0] = extra["memory"][1]     # a memory in use
         out[name] = (fused, sums)
     base, now = out["base"][1], out["coulomb"][1]

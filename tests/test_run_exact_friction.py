@@ -67,7 +67,8 @@ def test_falling_law_carries_its_memory_within_the_law():
     (EXACT + 'mu = 0.3\nfriction_law = "exponential"\nmu_kinetic = 0.2\nf1 = 0.2\nslip_half1 = 0.01\n', "mu"),
     (EXACT + 'friction_law = "temperature"\n', "friction_law"),
     (EXACT + 'friction_law = "linear"\nmu_kinetic = 0.2\nf1 = 0.1\nslip_half1 = -0.01\n', "slip_half1"),
-    (EXACT + "mu_profile = [[0.0, 0.3]]\n", "mu_profile"),
+    # (mu_profile with exact wheelsets is a key now: tests/test_run_mu_profile.py)
+    (EXACT + "mu_profile = [[0.0, 0.3]]\nmu = 0.3\n", "mu"),
 ])
 def test_scenario_errors_name_the_key(contact, key):
     with pytest.raises(InputError, match=rf"\[contact\] {key}"):

@@ -20,7 +20,7 @@ from railti.io.scenario_file import parse_scenario_text
 from railti.kernels.contact_table import PATCH_ROW
 from railti.kernels.table_fastsim import TableFastsim
 from railti.kernels.wheel_sums import WheelSums
-from railti.model.contact.friction import FrictionLaw, SlipVelocityLaw
+from railti.model.contact.friction import FrictionAcrossProfile, FrictionLaw, SlipVelocityLaw
 from railti.model.contact.problem import ContactProblem, Ellipse, Kinematics
 from railti.model.contact.tangential import fastsim, kalker
 from railti.model.contact.tangential.fastsim_theory import Fastsim
@@ -49,7 +49,7 @@ def _table(friction, slope=None, seed=5):
     extra, state = {}, None
     if friction is not None:
         state = TableFriction(friction, time_step=DT, grid=GRID, scale=SCALE, G=G, slope_reduction=slope)
-        extra = dict(law=state.law, memory=state.ensure(NW * 4))
+        extra = dict(law=state.law, memory=state.ensure(NW * 4), strip_mu=state.strip_mu)
     fused = TableFastsim(sums.pk, sums.approach, sums.trig, sums.out, sums.pick, power, ratios=table.ratios,
                          inverse=table.inverse, lo=table.lo, hi=table.hi, G=G,
                          mu=0.3 if friction is None else friction.static, grid=GRID, scale=SCALE, bound=0.0,
@@ -133,35 +133,48 @@ def test_memory_relaxes_from_the_last_step_within_the_law():
     assert np.any(np.abs(moved - steady) > 1e-4)
 
 
-def _run(contact: str, steps: int = 8, fused: bool = True):
-    from railti.model.run.simulation import Simulation
-
-    sim = Simulation(parse_scenario_text(scenario_text(track="[track.flexible]\nenabled = false", contact=contact,
-                                                       run="distance = 0.3\ntime_step = 1.0e-4")))
-    sim.contact.fused = fused
-    rows, mus = [], []
-
-    def record(r):
-        rows.append(r.force.copy())
-        mus.append(sim.contact.patch_mu())
-    summary = sim.run(observer=record, n_steps=steps)
-    assert summary.error is None
-    return np.array(rows), mus
-
-
 FALLING = 'friction_law = "exponential"\nmu_kinetic = 0.2\nf1 = 0.2\nslip_half1 = 0.01\nmemory_distance = 1e-3\n'
 
 
-def test_a_run_with_memory_equals_its_python_path_and_stays_within_the_law():
-    # the run's table patches with a falling law and memory: the one-launch kernel against the
-    # Python path (TabulatedContact.fused = False: μ per patch in NumPy with the same memory,
-    # FASTSIM's batch) over 8 steps, equal to rounding grown by the dynamics (1e-9 of the
-    # largest force); every patch's μ within μ_k … μ_s at every step, and below μ_s somewhere
-    fused, mus = _run(FALLING)
-    python, _ = _run(FALLING, fused=False)
-    np.testing.assert_allclose(fused, python, rtol=0, atol=1e-9 * np.abs(python).max())
-    mu = np.array(mus)
+def test_a_run_carries_the_memory_from_step_to_step_within_the_law():
+    # the run's table patches with a falling law and memory: at each step's end every slot's
+    # μ is θ μ_before + (1 − θ) μ(s_R) with μ_before the slot's μ at the end of the step
+    # before (μ_s where it was out of contact; the first step from the steady start) — the
+    # relaxation over the time step, written out here (CONTACT's form, m_stang.f90) — and
+    # within μ_k … μ_s, below μ_s somewhere
+    from railti.model.run.simulation import Simulation
+
+    sim = Simulation(parse_scenario_text(scenario_text(track="[track.flexible]\nenabled = false", contact=FALLING,
+                                                       run="distance = 0.3\ntime_step = 1.0e-4")))
+    steps = []
+
+    def record(r):
+        g = sim.contact.patch_geometry()
+        steps.append((g["mu"], g["creepage"], g["in_contact"]))
+    assert sim.run(observer=record, n_steps=6).error is None
+    for (before, _c, was_on), (mu, creepage, on) in zip(steps, steps[1:]):
+        s = 30.0 * np.hypot(creepage[..., 0], creepage[..., 1])
+        theta = 1e-3 / (1e-3 + DT * np.maximum(s, 0.01))
+        steady = 0.2 + 0.2 * 2.0 ** (-s / 0.01)
+        expected = np.where(on, theta * np.where(was_on, before, 0.4) + (1 - theta) * steady, 0.4)
+        np.testing.assert_allclose(mu, expected, rtol=1e-13)
+    mu = np.array([m for m, _c, _o in steps])
     assert mu.min() >= 0.2 - 1e-15 and mu.max() <= 0.4 + 1e-15 and mu.min() < 0.39
+
+
+def test_the_python_path_keeps_the_same_memory():
+    # TableFriction.patch_mu (the NumPy path: the fallback outside Kalker's table and the
+    # reference) on the kernel's memory gives the kernel's μ (rounding)
+    law = SlipVelocityLaw("exponential", 0.2, ((0.15, 0.05),), memory_distance=1e-3)
+    sums, _power, launch, state = _table(FrictionLaw.make(law))
+    flat, on = _rows(sums)
+    state.memory[0] = np.linspace(0.2, 0.35, state.memory.shape[1])
+    assert launch(V)
+    kernel = state.memory[1].copy()
+    python = state.patch_mu(on, flat[on, PATCH_ROW.xi:PATCH_ROW.phi + 1], V)
+    np.testing.assert_allclose(python, kernel[on], rtol=1e-14)
+    np.testing.assert_allclose(state.memory[1], np.where(np.isin(np.arange(kernel.size), on), kernel, 0.35),
+                               rtol=1e-14)
 
 
 @pytest.mark.parametrize("contact, key, words", [
@@ -171,7 +184,9 @@ def test_a_run_with_memory_equals_its_python_path_and_stays_within_the_law():
     ('tangential = "linear"\n' + FALLING, "friction_law", "FASTSIM"),
     (FALLING.replace("0.01", "-0.01"), "slip_half1", ""),
     ("slope_reduction = [1.5, 0.02, 0.62]\n", "slope_reduction", "k0"),
-    ("mu_profile = [[0.0, 0.3]]\n", "mu_profile", ""),
+    ("mu_profile = [[0.0, 0.3]]\nmu = 0.3\n", "mu", "mu_profile"),
+    ("mu_profile = [[0.0, 0.3], [-0.01, 0.1]]\n", "mu_profile", "increasing"),
+    ('tangential = "linear"\nmu_profile = [[0.0, 0.3]]\n', "mu_profile", "fastsim"),
 ])
 def test_scenario_errors_name_the_key(contact, key, words):
     with pytest.raises(InputError, match=rf"\[contact\] {key}.*{words}"):
@@ -205,3 +220,51 @@ def test_recorders_solve_the_patches_with_the_runs_friction(slope):
     totals, _ = kernel(rows, *table.grid)
     expected = table.last.patch_tangential.reshape(-1, 3)[on]
     np.testing.assert_allclose(totals[:, :3], expected, rtol=0, atol=1e-12 * 0.4 * pick["normal"].max())
+
+
+# -- μ across the rail profile within each patch (mu_profile) --------------------------------
+
+STEP = FrictionAcrossProfile.make((-1e-3, 1e-3), (0.4, 0.1))    # a lubricated side 2 mm across
+
+
+def test_profile_in_the_table_is_fastsim_with_mu_per_strip():
+    # strip j of a patch at y_rail with contact angle γ lies at y_r = y_rail + s y_j cos γ (s =
+    # +1 left, −1 right: the table's tangent axis t₂ points to +y of the track for both
+    # wheels, the rail coordinate towards the field side) and takes μ(y_r): each patch is the
+    # single-patch FASTSIM with that μ per strip (blended with its first strip's, as railti
+    # contact and CONTACT), 1e-12 of μ_s N
+    rng = np.random.default_rng(11)
+    sums, power, launch, state = _table(STEP)
+    R = PATCH_ROW
+    sums.pk[..., R.y_rail] = rng.uniform(-3e-3, 3e-3, sums.pk.shape[:3])
+    assert launch(V)
+    flat, on = _rows(sums)
+    cos = sums.trig.reshape(-1, 3)[:, 1]
+    side = np.tile(np.repeat([1.0, -1.0], 2), NW)
+    spread = 0
+    for k in on:
+        r = flat[k]
+        _x, y = fastsim.element_centres(r[R.a], r[R.b], *GRID, SCALE)
+        mu = np.interp(r[R.y_rail] + side[k] * cos[k] * y, STEP.y, STEP.values)
+        np.testing.assert_allclose(state.strip_mu[k], mu, rtol=1e-14)
+        spread += mu.max() - mu.min() > 0.1
+        ref = fastsim.solve(Ellipse(r[R.a], r[R.b], r[R.normal]), r[R.xi:R.phi + 1], mu, V, G, NU, nx=GRID[0],
+                            ny=GRID[1], scale=SCALE, store_tractions=False)
+        assert np.allclose(r[R.fx:R.mz + 1], [ref.fx, ref.fy, ref.mz], rtol=0, atol=1e-12 * 0.4 * r[R.normal]), k
+        assert power.reshape(-1)[k] == pytest.approx(ref.frictional_power, rel=1e-12, abs=1e-9)
+    assert spread >= 3          # patches across the step, not only on one side of it
+
+
+def test_profile_of_one_value_is_coulomb():
+    coulomb, coulomb_power, launch, _ = _table(None)
+    assert launch(V)
+    one, one_power, launch, _ = _table(FrictionAcrossProfile.make((0.0,), (0.3,)))
+    assert launch(V)
+    scale = 0.3 * coulomb.pk[..., PATCH_ROW.normal].max()
+    np.testing.assert_allclose(one.pk, coulomb.pk, rtol=0, atol=1e-13 * scale)
+    np.testing.assert_allclose(one_power, coulomb_power, rtol=1e-12, atol=1e-9)
+
+
+def test_profile_with_wear_is_refused():
+    with pytest.raises(InputError, match=r"\[contact\] mu_profile.*wear"):
+        parse_scenario_text(scenario_text(contact="mu_profile = [[0.0, 0.3]]\n", tail='[wear]\nlaw = "energy"\ncoefficient = 1.0\n'))

@@ -22,8 +22,9 @@ The built-in default is ``railti/data/scenarios/default.toml``, which documents 
                         exact_element_size [m], exact_substeps; friction_law with its
                         keys as in railti contact's [tangential] (a slip-velocity law of
                         every patch, memory_distance from step to step; instead of mu;
-                        railti.model.wheel_rail.table_friction), slope_reduction = [k0,
-                        alpha_inf, beta] (the modified FASTSIM's)
+                        railti.model.wheel_rail.table_friction) or mu_profile = [[y_rail,
+                        mu], ...] (μ across the rail profile, per strip / grid row; not with
+                        [wear]), slope_reduction = [k0, alpha_inf, beta] (the modified FASTSIM's)
     [[rail_corrugation]]  wavelength, amplitude [m], phase [rad], start, length, taper [m]
                         (a section along the track), rails = ["left", "right"]
     [[wheel_out_of_round]] wheelsets = [1, 2, ...] (numbered from the front), order,
@@ -228,13 +229,16 @@ def _contact(t: Table, n_wheelsets: int) -> ContactOptions:
 
 def _friction(t: Table, tangential: str):
     """friction_law (CONTACT's slip-velocity laws, the keys of railti contact's [tangential],
-    memory_distance included) for every patch: the table's FASTSIM as CONTACT's FASTSIM takes
-    it, with the memory from step to step (:mod:`railti.model.wheel_rail.table_friction`), and
-    the exact wheelsets' TANG; None for Coulomb mu."""
+    memory_distance included) or mu_profile (railti wheelset's: μ across the rail profile) for
+    every patch: the table's FASTSIM as CONTACT's FASTSIM takes it, with the memory from step
+    to step (:mod:`railti.model.wheel_rail.table_friction`), and the exact wheelsets' TANG;
+    None for Coulomb mu."""
     from railti.io.contact_case import read_friction_law
 
-    if t.has("mu_profile"):
-        raise t.error("mu_profile", "μ across the patch is a setting of railti contact; not used by railti run")
+    if t.has("mu_profile"):        # μ across the rail profile: per FASTSIM strip and TANG grid row
+        from railti.io.wheelset_case import read_mu_profile
+
+        return read_mu_profile(t, tangential, ("fastsim",))
     if t.string("friction_law", "coulomb") == "temperature":
         raise t.error("friction_law", "\"temperature\" is not supported by FASTSIM (as in CONTACT, whose "
                                       "input check refuses L = 6 with its FASTSIM: \"Temperature dep. friction "
@@ -392,6 +396,9 @@ def parse_scenario(data: dict, source: str = "<scenario>", base: Path = Path("."
                                       f"[contact] tangential = \"fastsim\" (with or without "
                                       f"exact_wheelsets; the scenario has tangential = "
                                       f"{contact.tangential!r})")
+    if wear is not None and type(contact.friction).__name__ == "FrictionAcrossProfile":
+        raise top.table("contact").error("mu_profile", "with [wear]: the wear recorder's FASTSIM takes one "
+                                         "μ per patch, not μ per strip; not supported")
     top.done()
     extent = _Extent(speed, dt, distance, start - half_length, start + distance + half_length)
     _check_extent(extent, rt, ot, output, top.table("track"), track)

@@ -219,13 +219,15 @@ def solve_row(p, params: ti.template(), store: ti.template(), grid: ti.template(
 
 @ti.func
 def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), law: ti.template(),
-          coef: ti.template(), depth: ti.template()):
+          coef: ti.template(), depth: ti.template(), strip_mu: ti.template() = 0):
     """:func:`solve_row` with a wear law evaluated in the march: for ``law`` (compile-time, a
     code of :data:`railti.kernels.wear_laws.LAW`; 0: none, and nothing of it is compiled) each
     slipping element's depth rate [m/s] goes to ``depth[p, i, j]`` (elements not in slip are
     not written), the law's coefficients read from ``coef``
     (:mod:`railti.kernels.wear_laws`). Returns the patch's volume rate Σ rate·dA [m³/s] and
-    its largest depth rate [m/s] (zeros without a law)."""
+    its largest depth rate [m/s] (zeros without a law). ``strip_mu`` (compile-time: 0, none):
+    an array whose ``strip_mu[p, j]`` is strip j's μ in the traction bound instead of the
+    row's μ (which then only blends the flexibilities)."""
     nx = ti.cast(params[p, COLUMN.nx], ti.i32)
     ny = ti.cast(params[p, COLUMN.ny], ti.i32)
     a = params[p, COLUMN.a]
@@ -284,6 +286,11 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
         if jB == jA:                                 # the middle strip of an odd ny: once
             loB = 0
             hiB = -1
+        mpA = mu_peak
+        mpB = mu_peak
+        if ti.static(not isinstance(strip_mu, int)):
+            mpA = strip_mu[p, jA] * peak
+            mpB = strip_mu[p, jB] * peak
         lo = loA
         hi = hiA
         if hiB >= loB:
@@ -307,9 +314,9 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
             x2 = x * x * inv_a2
             uy = uy0 + uy1 * (x + x_offset)
             txA, tyA, codeA, wA, vxA, vyA, shA = _element(qxA, qyA, uxA, uy, ryA - x2, i >= loA and i <= hiA,
-                                           mu_peak, elliptic, slip_x, slip_y)
+                                           mpA, elliptic, slip_x, slip_y)
             txB, tyB, codeB, wB, vxB, vyB, shB = _element(qxB, qyB, uxB, uy, ryB - x2, i >= loB and i <= hiB,
-                                           mu_peak, elliptic, slip_x, slip_y)
+                                           mpB, elliptic, slip_x, slip_y)
             sA += ti.Vector([txA, tyA, x * tyA, wA, ti.cast(codeA > 0, ti.f64), ti.cast(codeA == 1, ti.f64)])
             sB += ti.Vector([txB, tyB, x * tyB, wB, ti.cast(codeB > 0, ti.f64), ti.cast(codeB == 1, ti.f64)])
             qxA = txA

@@ -61,7 +61,7 @@ import numpy as np  # no "from __future__ import annotations": Taichi reads the 
 from railti.kernels import BoundLaunch, Columns, runtime
 from railti.kernels.contact_table import PATCH_ROW, TRIG, geometry_of, normal_of
 from railti.kernels.fastsim_strips import COLUMN as FASTSIM
-from railti.kernels.fastsim_strips import ROW, _blend, solve_row
+from railti.kernels.fastsim_strips import ROW, _blend, march, solve_row
 from railti.kernels.wheel_sums import OUT, sum_wheel
 
 ti = runtime()
@@ -73,12 +73,14 @@ SETTINGS = Columns(("mu", "speed", "nx", "ny", "sx", "sy", "bound", "offset", "s
 #: 3 exponential), μ_k, (f, s_h [m/s]) of its two terms (f2 = 0: one term), μ_s, the memory
 #: distance d_c [m] (0: none) and velocity s_0 [m/s], the time step dt [s]; the slope
 #: reduction's k0 (0: none), α∞, β, the grid's contact elements n_in and their extent along x
-#: and y [elements], G [Pa]
+#: and y [elements], G [Pa]; the number K of a profile's points (0: none), whose (y_r [m], μ)
+#: pairs follow the row (len(LAW) + 2K values in all)
 LAW = Columns(("kind", "kinetic", "f1", "h1", "f2", "h2", "static", "memory", "velocity", "dt", "k0", "alpha",
-               "beta", "n_in", "length", "width", "G"))
+               "beta", "n_in", "length", "width", "G", "n_profile"))
 #: the codes of column ``kind``
 LAW_KINDS = {"coulomb": 0, "linear": 1, "rational": 2, "exponential": 3}
 _LN2 = math.log(2.0)
+_PROFILE = len(LAW)     # the profile's first column in the law row
 
 
 @ti.func
@@ -204,15 +206,37 @@ def _slope(row, work: ti.template(), kalker: ti.template(), settings: ti.templat
 
 
 @ti.func
-def law_of(row, work: ti.template(), kalker: ti.template(), settings: ti.template(), law: ti.template(),
-           memory: ti.template()):
+def _profile_mu(law: ti.template(), y):
+    """μ of the profile in the law row (its K points after LAW) at the rail coordinate y [m],
+    ``np.interp``'s rule (the end values beyond the ends)."""
+    base = _PROFILE
+    last = base + 2 * (ti.cast(law[LAW.n_profile], ti.i32) - 1)
+    mu = law[base + 1]
+    if y >= law[last]:
+        mu = law[last + 1]
+    elif y > law[base]:
+        k = base
+        while law[k + 2] <= y:
+            k += 2
+        mu = (law[k + 3] - law[k + 1]) / (law[k + 2] - law[k]) * (y - law[k]) + law[k + 1]
+    return mu
+
+
+@ti.func
+def law_of(row, pk: ti.template(), trig: ti.template(), work: ti.template(), kalker: ti.template(),
+           settings: ti.template(), law: ti.template(), memory: ti.template(), strip_mu: ti.template()):
     """The friction law on patch row ``row`` of ``work`` (packed, its flexibilities final):
-    its μ (module docstring) into the row and ``memory[1, row]``, its flexibilities blended with
-    μ_s (the row's blending then off) and divided by the slope reduction k."""
+    its μ (module docstring) into the row and ``memory[1, row]`` and each strip's into
+    ``strip_mu[row, j]`` (a profile: μ(y_r) at the strip's rail coordinate), its flexibilities
+    blended with μ_s (a profile: its first strip's μ) and divided by the slope reduction k."""
+    P = pk.shape[2]
+    i, c, p = row // (2 * P), (row // P) % 2, row % P
     xi, eta = work[row, FASTSIM.xi], work[row, FASTSIM.eta]
     s = settings[SETTINGS.speed] * ti.sqrt(xi * xi + eta * eta)
     kind = ti.cast(law[LAW.kind], ti.i32)
+    ny = ti.cast(work[row, FASTSIM.ny], ti.i32)
     mu = settings[SETTINGS.mu]
+    blend_mu = law[LAW.static]
     if kind > 0:
         mu = law[LAW.kinetic] + _term(kind, False, law[LAW.f1], s / law[LAW.h1])
         mu += _term(kind, True, law[LAW.f2], s / law[LAW.h2])
@@ -220,12 +244,27 @@ def law_of(row, work: ti.template(), kalker: ti.template(), settings: ti.templat
         if law[LAW.memory] > 0.0 and before >= 0.0:
             theta = law[LAW.memory] / (law[LAW.memory] + law[LAW.dt] * ti.max(s, law[LAW.velocity]))
             mu = theta * before + (1.0 - theta) * mu
+    if law[LAW.n_profile] > 0.0:    # strip j at y_r = y_rail + s_c y_j cos γ (s_c: +1 left, −1 right)
+        b = work[row, FASTSIM.b]
+        sy = work[row, FASTSIM.sy]
+        dy = 2.0 * sy * b / ny
+        along = (1.0 - 2.0 * c) * trig[i, c, p, TRIG.n_z]
+        total = 0.0
+        for j in range(ny):
+            m = _profile_mu(law, pk[i, c, p, PATCH_ROW.y_rail] + along * (-sy * b + (j + 0.5) * dy))
+            strip_mu[row, j] = m
+            total += m
+        blend_mu = strip_mu[row, 0]
+        mu = total / ny
+    else:
+        for j in range(ny):
+            strip_mu[row, j] = mu
     memory[1, row] = mu
     work[row, FASTSIM.mu] = mu
     L1, L2, L3 = work[row, FASTSIM.L1], work[row, FASTSIM.L2], work[row, FASTSIM.L3]
     if work[row, FASTSIM.blend] > 0.5:
         L1, L2, L3 = _blend(L1, L2, L3, work[row, FASTSIM.a], work[row, FASTSIM.b], work[row, FASTSIM.N],
-                            law[LAW.static], xi, eta, work[row, FASTSIM.phi])
+                            blend_mu, xi, eta, work[row, FASTSIM.phi])
         work[row, FASTSIM.blend] = 0.0
     if law[LAW.k0] > 0.0:
         k = _slope(row, work, kalker, settings, law, mu)
@@ -238,7 +277,8 @@ def law_of(row, work: ti.template(), kalker: ti.template(), settings: ti.templat
 @ti.func
 def _solve_with(i, pk: ti.template(), approach: ti.template(), trig: ti.template(), sums: ti.template(),
                 pick: ti.template(), power: ti.template(), work: ti.template(), settings: ti.template(),
-                with_law: ti.template(), kalker: ti.template(), law: ti.template(), memory: ti.template()):
+                with_law: ti.template(), kalker: ti.template(), law: ti.template(), memory: ti.template(),
+                strip_mu: ti.template()):
     """:func:`_solve_of`, with the friction law (:func:`law_of`) where ``with_law``
     (compile-time; without it nothing of the law is compiled)."""
     P = pk.shape[2]
@@ -251,8 +291,10 @@ def _solve_with(i, pk: ti.template(), approach: ti.template(), trig: ti.template
                 work[row, FASTSIM.L2] *= settings[SETTINGS.k12]
                 work[row, FASTSIM.L3] *= settings[SETTINGS.k3]
                 if ti.static(with_law):
-                    law_of(row, work, kalker, settings, law, memory)
-                solve_row(row, work, False, work)
+                    law_of(row, pk, trig, work, kalker, settings, law, memory, strip_mu)
+                    march(row, work, False, work, 0, work, work, strip_mu)
+                else:
+                    solve_row(row, work, False, work)
                 fx, fy = work[row, FASTSIM.fx], work[row, FASTSIM.fy]
                 mz, pw = work[row, FASTSIM.mz], work[row, FASTSIM.power]
             elif ti.static(with_law):
@@ -268,15 +310,17 @@ def _solve_with(i, pk: ti.template(), approach: ti.template(), trig: ti.template
 def _solve_of(i, pk: ti.template(), approach: ti.template(), trig: ti.template(), sums: ti.template(),
               pick: ti.template(), power: ti.template(), work: ti.template(), settings: ti.template()):
     """Loop 3: FASTSIM of wheelset i's patches in contact, their forces and power, its wheels' sums."""
-    _solve_with(i, pk, approach, trig, sums, pick, power, work, settings, False, settings, settings, settings)
+    _solve_with(i, pk, approach, trig, sums, pick, power, work, settings, False, settings, settings, settings,
+                settings)
 
 
 @ti.func
 def _solve_law_of(i, pk: ti.template(), approach: ti.template(), trig: ti.template(), sums: ti.template(),
                   pick: ti.template(), power: ti.template(), work: ti.template(), kalker: ti.template(),
-                  settings: ti.template(), law: ti.template(), memory: ti.template()):
-    """Loop 3 with the friction law ``law`` and its ``memory`` (module docstring)."""
-    _solve_with(i, pk, approach, trig, sums, pick, power, work, settings, True, kalker, law, memory)
+                  settings: ti.template(), law: ti.template(), memory: ti.template(), strip_mu: ti.template()):
+    """Loop 3 with the friction law ``law``, its ``memory`` and the strips' μ ``strip_mu``
+    (module docstring)."""
+    _solve_with(i, pk, approach, trig, sums, pick, power, work, settings, True, kalker, law, memory, strip_mu)
 
 
 @ti.kernel
@@ -335,7 +379,7 @@ def _tangential_sums_law(pk: ti.types.ndarray(dtype=ti.f64, ndim=4), approach: t
                          pick: ti.types.ndarray(dtype=ti.f64, ndim=3), power: ti.types.ndarray(dtype=ti.f64, ndim=3),
                          work: ti.types.ndarray(dtype=ti.f64, ndim=2), kalker: ti.types.ndarray(dtype=ti.f64, ndim=2),
                          settings: ti.types.ndarray(dtype=ti.f64, ndim=1), law: ti.types.ndarray(dtype=ti.f64, ndim=1),
-                         memory: ti.types.ndarray(dtype=ti.f64, ndim=2)):
+                         memory: ti.types.ndarray(dtype=ti.f64, ndim=2), strip_mu: ti.types.ndarray(dtype=ti.f64, ndim=2)):
     # _tangential_sums with the friction law in its third loop
     ti.loop_config(serialize=True)
     for row in range(work.shape[0]):
@@ -345,7 +389,7 @@ def _tangential_sums_law(pk: ti.types.ndarray(dtype=ti.f64, ndim=4), approach: t
         _pack_of(row, pk, approach, work, kalker, settings)
     ti.loop_config(serialize=True)
     for i in range(pk.shape[0]):
-        _solve_law_of(i, pk, approach, trig, sums, pick, power, work, kalker, settings, law, memory)
+        _solve_law_of(i, pk, approach, trig, sums, pick, power, work, kalker, settings, law, memory, strip_mu)
 
 
 @ti.kernel
@@ -355,7 +399,8 @@ def _evaluate_law(table: ti.types.ndarray(dtype=ti.f64, ndim=4), wheels: ti.type
                   sums: ti.types.ndarray(dtype=ti.f64, ndim=3), pick: ti.types.ndarray(dtype=ti.f64, ndim=3),
                   power: ti.types.ndarray(dtype=ti.f64, ndim=3), work: ti.types.ndarray(dtype=ti.f64, ndim=2),
                   kalker: ti.types.ndarray(dtype=ti.f64, ndim=2), settings: ti.types.ndarray(dtype=ti.f64, ndim=1),
-                  law: ti.types.ndarray(dtype=ti.f64, ndim=1), memory: ti.types.ndarray(dtype=ti.f64, ndim=2)):
+                  law: ti.types.ndarray(dtype=ti.f64, ndim=1), memory: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                  strip_mu: ti.types.ndarray(dtype=ti.f64, ndim=2)):
     # _evaluate with the friction law in its last loop
     ti.loop_config(serialize=True)
     for i in range(wheels.shape[0]):
@@ -371,7 +416,7 @@ def _evaluate_law(table: ti.types.ndarray(dtype=ti.f64, ndim=4), wheels: ti.type
         _pack_of(row, pk, approach, work, kalker, settings)
     ti.loop_config(serialize=True)
     for i in range(pk.shape[0]):
-        _solve_law_of(i, pk, approach, trig, sums, pick, power, work, kalker, settings, law, memory)
+        _solve_law_of(i, pk, approach, trig, sums, pick, power, work, kalker, settings, law, memory, strip_mu)
 
 
 class TableFastsim:
@@ -386,14 +431,14 @@ class TableFastsim:
     flexibilities; :data:`railti.kernels.fastsim_strips.PARAMS`). ``__call__(speed)`` launches; returns False when a patch's a/b
     left the table (module docstring: the outputs are then not to be used). ``contact``: the
     :class:`railti.kernels.contact_table.TableContact` writing ``pk``, ``approach``, ``trig``,
-    for :meth:`evaluate` (the whole evaluation in one launch). ``law`` (len(LAW),) and ``memory``
-    (2, nw · 2 · P), the caller's (module docstring), or None: Coulomb μ (the launches without
-    the law's code)."""
+    for :meth:`evaluate` (the whole evaluation in one launch). ``law`` (len(LAW) + 2K,),
+    ``memory`` (2, nw · 2 · P) and ``strip_mu`` (nw · 2 · P, ny), the caller's (module
+    docstring), or None: Coulomb μ (the launches without the law's code)."""
 
     def __init__(self, pk, approach, trig, sums, pick, power, *, ratios, inverse, lo: float, hi: float,
                  G: float, mu: float, grid: tuple[int, int], scale: tuple[float, float], bound: float,
                  offset: float = 0.5, scaled: float = 1.0, blend: float = 0.0, contact=None, law=None,
-                 memory=None):
+                 memory=None, strip_mu=None):
         nw, _, P, _ = pk.shape
         if sums.shape != (nw, 2, len(OUT)) or pick.shape != (nw, 2, len(PATCH_ROW)) or power.shape != (nw, 2, P) \
                 or trig.shape != (nw, 2, P, len(TRIG)) or approach.shape != (nw, 2, P) or P != 2:
@@ -410,9 +455,10 @@ class TableFastsim:
              np.pi / (4.0 * G), lo, hi]
         extra, tangential, whole = (), _tangential_sums, _evaluate
         if law is not None:
-            if law.shape != (len(LAW),) or memory is None or memory.shape != (2, nw * 2 * P):
+            if law.ndim != 1 or law.size != len(LAW) + 2 * int(law[LAW.n_profile]) or memory is None \
+                    or memory.shape != (2, nw * 2 * P) or strip_mu is None or strip_mu.shape != (nw * 2 * P, grid[1]):
                 raise ValueError("table FASTSIM friction law: shapes do not match")
-            extra, tangential, whole = (law, memory), _tangential_sums_law, _evaluate_law
+            extra, tangential, whole = (law, memory, strip_mu), _tangential_sums_law, _evaluate_law
         self._launch = BoundLaunch(tangential, pk, approach, trig, sums, pick, power, self.work, self.kalker,
                                    self.settings, *extra)
         self._whole = None

@@ -82,7 +82,7 @@ def _table_fields(sim, table, g: dict, skip: set[int]) -> dict[int, list[PatchFi
     pick = {k: v.reshape((-1,) + v.shape[3:])[flat] for k, v in g.items()}
     a, b, normal = pick["a"], pick["b"], pick["normal"]
     if table.tangential == "fastsim":
-        grids, totals = _fastsim(sim, table, pick, nx, ny)
+        grids, totals = _fastsim(sim, table, pick, flat, nx, ny)
     material = table.material
     for k, index in enumerate(flat.tolist()):
         i, c, slot = np.unravel_index(index, on.shape)
@@ -108,14 +108,12 @@ def _table_fields(sim, table, g: dict, skip: set[int]) -> dict[int, list[PatchFi
     return out
 
 
-def _fastsim(sim, table, pick: dict, nx: int, ny: int):
-    """FASTSIM with its grids for the picked patches (one launch), with the run's options."""
-    from railti.kernels.fastsim_strips import fastsim
+def _fastsim(sim, table, pick: dict, slots, nx: int, ny: int):
+    """FASTSIM with its grids for the picked patches (at the slot indices ``slots``), with the
+    run's options and friction (TabulatedContact.fastsim_grids)."""
     from railti.model.contact.tangential import theory
 
     method = theory("fastsim", grid=(nx, ny))
-    # the run's friction: a friction law's μ of each patch (TabulatedContact.fastsim_rows)
-    rows = table.fastsim_rows(pick["a"], pick["b"], pick["normal"], pick["creepage"], pick.get("mu"),
-                              sim.vehicle.speed, grid=(nx, ny), scale=method.scale, **method._kernel_options())
-    totals, grids = fastsim(rows, nx, ny, store_tractions=True)
+    totals, grids = table.fastsim_grids(pick, slots, sim.vehicle.speed, grid=(nx, ny), scale=method.scale,
+                                        **method._kernel_options())
     return grids, totals

@@ -68,7 +68,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from railti.errors import InputError, SolverError
-from railti.model.contact.friction import DEFAULT_MU, Friction
+from railti.model.contact.friction import DEFAULT_MU, Friction, FrictionAcrossProfile, on_patch
 from railti.model.contact.normal import norm
 from railti.model.contact.problem import ContactProblem, ContactResult, Kinematics, Surface
 from railti.model.contact.tangential import theory
@@ -460,6 +460,8 @@ def _tangential(track, job: WheelJob, p: Patch, st: PatchState, material, settin
     reference = job.speed if job.speed else float(speed)
     st.creepage, st.speed = np.asarray(creep, dtype=float) * (float(speed) / reference), reference
     normal = st.normal
+    if isinstance(settings.mu, FrictionAcrossProfile):   # μ across the rail profile: this patch's rows
+        settings = replace(settings, mu=on_patch(settings.mu, st.contact_angle, st.y_rail))
     try:
         if mode == "transient":
             previous = _previous_traction(st, settings.mu)
@@ -499,7 +501,7 @@ def _previous_traction(st: PatchState, friction=None):
     zero = np.zeros(st.grid.shape)
     adhesion = shift_onto(t.adhesion.astype(float), order=0, **move) > 0.5
     slip = shift_onto(t.slip.astype(float), order=0, **move) > 0.5
-    mu = t.mu
+    mu = t.mu if getattr(friction, "law", None) is not None else None   # a profile's μ: fixed, not carried
     if mu is not None:   # a friction law's memory: material entering the grid is fresh (μ_s)
         fresh = Friction.of(friction).law.cold
         mu = shift_onto(mu - fresh, **move) + fresh

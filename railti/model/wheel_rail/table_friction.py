@@ -29,12 +29,17 @@ import numpy as np
 
 from railti.errors import InputError
 from railti.kernels.table_fastsim import LAW, LAW_KINDS
-from railti.model.contact.friction import Friction, FrictionLaw, SlipVelocityLaw
+from railti.kernels.contact_table import PATCH_ROW
+from railti.model.contact.friction import Friction, FrictionAcrossProfile, FrictionLaw, SlipVelocityLaw
+from railti.model.contact.problem import Ellipse
 from railti.model.contact.tangential import fastsim, fastsim_friction, fastsim_slope
 
 def law_of(friction: Friction) -> SlipVelocityLaw | None:
-    """The slip-velocity law of ``friction``, None for Coulomb μ; InputError for what the table
-    patches' FASTSIM does not take (a profile, the temperature law, μ_s ≠ μ_k)."""
+    """The slip-velocity law of ``friction``, None for Coulomb μ or μ across the rail profile
+    (:class:`~railti.model.contact.friction.FrictionAcrossProfile`); InputError for what the
+    table patches' FASTSIM does not take (a patch's own profile, the temperature law, μ_s ≠ μ_k)."""
+    if isinstance(friction, FrictionAcrossProfile):
+        return None
     if not isinstance(friction, FrictionLaw):
         friction.coulomb  # noqa: B018 -- one coefficient (InputError when μ_s != μ_k)
         return None
@@ -51,12 +56,14 @@ class TableFriction:
     :class:`~railti.model.contact.friction.Friction` (Coulomb μ: only with a slope reduction)
     or a FrictionLaw with a slip-velocity law; time_step dt [s] (> 0 with a memory); grid (nx,
     ny) and scale (sx, sy) of the FASTSIM grid over ±scale·(a, b); G [Pa]; slope_reduction
-    (k0, α∞, β) or None. ``law`` (len(LAW),) the kernel's row; ``memory`` (2, nw · 2 · P) after
+    (k0, α∞, β) or None; slots_per_wheel P (the table's patch slots). ``law`` (len(LAW) + 2K,)
+    the kernel's row; ``memory`` (2, nw · 2 · P) and ``strip_mu`` (nw · 2 · P, ny) after
     :meth:`ensure`."""
 
     def __init__(self, friction: Friction, *, time_step: float | None, grid: tuple[int, int],
-                 scale: tuple[float, float], G: float, slope_reduction=None):
+                 scale: tuple[float, float], G: float, slope_reduction=None, slots_per_wheel: int = 2):
         self.friction = friction
+        self.slots_per_wheel = int(slots_per_wheel)
         self.slip_law = law_of(friction)
         self.static = friction.static
         self.slope_reduction = None if slope_reduction is None else fastsim_slope.check(slope_reduction)
@@ -76,15 +83,21 @@ class TableFriction:
         if self.slope_reduction is not None:
             row[LAW.k0], row[LAW.alpha], row[LAW.beta] = self.slope_reduction
             row[LAW.n_in], row[LAW.length], row[LAW.width] = _grid_contact_elements(grid, scale)
+        self.profile = friction if isinstance(friction, FrictionAcrossProfile) else None
+        if self.profile is not None:
+            row[LAW.n_profile] = len(self.profile.y)
+            row = np.concatenate([row, np.ravel(np.column_stack([self.profile.y, self.profile.values]))])
         self.law = row
         self.grid, self.scale = tuple(grid), tuple(scale)
         self.memory = np.zeros((2, 0))
+        self.strip_mu = np.zeros((0, self.grid[1]))
 
     def ensure(self, slots: int) -> np.ndarray:
         """``memory`` for ``slots`` patch slots (nw · 2 · P; a new one, without memory, when
         their number changes)."""
         if self.memory.shape[1] != slots:
             self.memory = np.full((2, slots), -1.0)
+            self.strip_mu = np.zeros((slots, self.grid[1]))
         return self.memory
 
     def forget(self) -> None:
@@ -112,16 +125,68 @@ class TableFriction:
         self.memory[1, rows] = mu
         return mu
 
-    def solve(self, rows, a, b, normal_force, creepage, speed: float, material, options: dict) -> np.ndarray:
-        """FASTSIM's batch (:func:`railti.model.contact.tangential.fastsim.solve_batch`, its
-        ``options`` the theory's: bound, flexibility, spin_offset, pressure_scale) on the
-        patches in contact at slots ``rows`` (k,) with semi-axes a, b [m], N [N], creepages
-        (k, 3) at V [m/s], with this law: (k, 6) as the batch."""
-        mu = self.patch_mu(rows, creepage, speed)
+    def strips(self, y_rail: float, side: float, cos_gamma: float, b: float, ny: int | None = None,
+               scale=None) -> np.ndarray:
+        """μ (ny,) of the strips of a patch at rail coordinate ``y_rail`` [m] with semi-axis b
+        [m] on wheel ``side`` (+1 left, −1 right: its tangent axis towards the field side or
+        the track centre), strip j at y_r = y_rail + side · y_j cos γ; ny strips over
+        ±scale·b (default: the run's grid)."""
+        ny = self.grid[1] if ny is None else ny
+        _x, y = fastsim.element_centres(1.0, b, 1, ny, self.scale if scale is None else scale)
+        return np.interp(y_rail + side * cos_gamma * y, self.profile.y, self.profile.values)
+
+    def grids(self, pick: dict, slots: np.ndarray, speed: float, material, *, grid: tuple[int, int],
+              scale: tuple[float, float], **options):
+        """FASTSIM with its grids of the picked patches (``pick``: columns of
+        TabulatedContact's patch_geometry (k,), ``slots`` (k,) their slot indices) on a
+        recorder's nx × ny ``grid`` over ±scale·(a, b), μ per strip of the profile: (totals (k,
+        len(TOTALS)), grids :class:`~railti.kernels.fastsim_strips.FastsimGrids` (k, nx, ny))
+        as FASTSIM's kernel function gives them."""
+        from railti.kernels.fastsim_strips import TOTALS, FastsimGrids
+
+        nx, ny = grid
+        fields = {name: np.zeros((len(slots), nx, ny)) for name in FastsimGrids._fields}
+        totals = np.zeros((len(slots), len(TOTALS)))
+        for k, slot in enumerate(np.asarray(slots)):
+            side = 1.0 - 2.0 * ((int(slot) // self.slots_per_wheel) % 2)
+            a, b, N = (float(pick[name][k]) for name in ("a", "b", "normal"))
+            mu = self.strips(float(pick["y_rail"][k]), side, float(np.cos(pick["contact_angle"][k])), b, ny, scale)
+            f = fastsim.solve(Ellipse(a, b, N), pick["creepage"][k], mu, speed, material.G, material.nu, nx=nx,
+                              ny=ny, scale=scale, slope_reduction=self.slope_reduction, store_tractions=True,
+                              **options)
+            for name, value in (("px", f.px), ("py", f.py), ("state", f.state), ("sx", f.sx), ("sy", f.sy),
+                                ("power", f.power_density), ("pressure", f.pressure)):
+                fields[name][k] = value
+            totals[k, [TOTALS.fx, TOTALS.fy, TOTALS.mz, TOTALS.power, TOTALS.n_contact, TOTALS.n_adhesion]] = (
+                f.fx, f.fy, f.mz, f.frictional_power, f.n_contact, f.n_adhesion)
+        fields["state"] = fields["state"].astype(np.int32)
+        return totals, FastsimGrids(**fields)
+
+    def solve(self, rows, patches: np.ndarray, speed: float, material, options: dict) -> np.ndarray:
+        """FASTSIM (:mod:`railti.model.contact.tangential.fastsim`, its ``options`` the
+        theory's: bound, flexibility, spin_offset, pressure_scale) on the patches in contact at
+        slots ``rows`` (k,) (of 2 · P per wheelset), their table rows ``patches`` (k,
+        len(PATCH_ROW)) at V [m/s], with this friction: (k, 6) as FASTSIM's batch."""
+        R = PATCH_ROW
+        a, b, N = patches[:, R.a], patches[:, R.b], patches[:, R.normal]
+        creepage = patches[:, R.xi:R.phi + 1]
         nx, ny = self.grid
-        return fastsim.solve_batch(a, b, normal_force, creepage, mu, speed, material.G, material.nu, nx=nx, ny=ny,
-                                   scale=self.scale, mu_blend=self.static, slope_reduction=self.slope_reduction,
-                                   **options)
+        if self.profile is None:
+            mu = self.patch_mu(rows, creepage, speed)
+            return fastsim.solve_batch(a, b, N, creepage, mu, speed, material.G, material.nu, nx=nx, ny=ny,
+                                       scale=self.scale, mu_blend=self.static,
+                                       slope_reduction=self.slope_reduction, **options)
+        self.memory[1] = self.static
+        out = np.empty((len(rows), 6))
+        for k, (slot, row) in enumerate(zip(rows, patches)):
+            side = 1.0 - 2.0 * ((slot // self.slots_per_wheel) % 2)
+            mu = self.strips(row[R.y_rail], side, np.cos(row[R.contact_angle]), row[R.b])
+            f = fastsim.solve(Ellipse(row[R.a], row[R.b], row[R.normal]), row[R.xi:R.phi + 1], mu, speed,
+                              material.G, material.nu, nx=nx, ny=ny, scale=self.scale,
+                              slope_reduction=self.slope_reduction, store_tractions=True, **options)
+            self.memory[1, slot] = float(mu.mean())
+            out[k] = (f.fx, f.fy, f.mz, f.frictional_power, f.n_contact, f.n_adhesion)
+        return out
 
 
     def rows(self, a, b, normal_force, creepage, mu, speed: float, material, *, grid: tuple[int, int],

@@ -119,7 +119,7 @@ from railti.errors import InputError, SolverError
 from railti.kernels import Columns
 from railti.kernels.contact_table import PATCH_ROW, TRIG
 from railti.kernels.wheel_sums import OUT as WHEEL_OUT
-from railti.model.contact.friction import DEFAULT_MU, Friction, FrictionLaw
+from railti.model.contact.friction import DEFAULT_MU, Friction, FrictionAcrossProfile, FrictionLaw
 from railti.model.contact.normal import hertz
 from railti.model.contact.tangential import names, theory
 from railti.model.materials import ContactMaterial
@@ -667,14 +667,14 @@ class TabulatedContact:
         # the theory's batch for the patches in contact, bound here once (BatchSolve)
         chosen = theory(tangential, grid=grid)
         self._friction = None   # railti.model.wheel_rail.table_friction.TableFriction: a law's state
-        if isinstance(friction, FrictionLaw) or slope_reduction is not None:
+        if isinstance(friction, (FrictionLaw, FrictionAcrossProfile)) or slope_reduction is not None:
             from railti.model.wheel_rail.table_friction import TableFriction
 
             if chosen.name != "fastsim" or chosen.element_size is not None:
                 raise InputError(f"contact.tangential = {tangential!r}: a friction law or slope reduction "
                                  "is solved by FASTSIM on its grid only")
             self._friction = TableFriction(friction, time_step=time_step, grid=grid, scale=tuple(chosen.scale),
-                                           G=material.G, slope_reduction=slope_reduction)
+                                           G=material.G, slope_reduction=slope_reduction, slots_per_wheel=N_PATCHES)
             self._options = chosen._kernel_options()
         else:
             self._creep = chosen.batch(material, friction)
@@ -723,6 +723,21 @@ class TabulatedContact:
             return patch_rows(a, b, normal_force, creepage, self.mu, speed, m.G, m.nu, scale=scale, **options)
         return self._friction.rows(a, b, normal_force, creepage, self.mu if mu is None else mu, speed, self.material,
                                    grid=grid, scale=scale, **options)
+
+    def fastsim_grids(self, pick: dict, slots: np.ndarray, speed: float, *, grid: tuple[int, int],
+                      scale: tuple[float, float] = (1.0, 1.0), **options):
+        """FASTSIM with its grids ((totals (k, len(TOTALS)), FastsimGrids (k, nx, ny)), as
+        :func:`railti.kernels.fastsim_strips.fastsim` with ``store_tractions``) of the patches
+        ``pick`` (:meth:`patch_geometry`'s columns at the slot indices ``slots`` (k,)) on a
+        recorder's ``grid``, with this contact's friction (:meth:`fastsim_rows`; μ across the
+        rail profile: per strip, one patch at a time)."""
+        if self._friction is not None and self._friction.profile is not None:
+            return self._friction.grids(pick, slots, speed, self.material, grid=grid, scale=scale, **options)
+        from railti.kernels.fastsim_strips import fastsim
+
+        rows = self.fastsim_rows(pick["a"], pick["b"], pick["normal"], pick["creepage"], pick.get("mu"), speed,
+                                 grid=grid, scale=scale, **options)
+        return fastsim(rows, *grid, store_tractions=True)
 
     def patch_mu(self) -> np.ndarray | None:
         """μ (nw, 2, P) of each patch slot in the last evaluation with a friction law (μ_s where
@@ -912,8 +927,7 @@ class TabulatedContact:
                 totals = self._creep(rows[:, R.a], rows[:, R.b], rows[:, R.normal], rows[:, _CREEPAGE], V)
             else:
                 self._friction.ensure(flat.shape[0])
-                totals = self._friction.solve(on, rows[:, R.a], rows[:, R.b], rows[:, R.normal], rows[:, _CREEPAGE],
-                                              V, self.material, self._options)
+                totals = self._friction.solve(on, rows, V, self.material, self._options)
             flat[on, _FORCES] = totals[:, :3]
             flat_power[on] = totals[:, 3]
         elif self._friction is not None:
@@ -956,7 +970,8 @@ class TabulatedContact:
 
             sums = self._sums
             law = {} if self._friction is None else dict(law=self._friction.law,
-                                                          memory=self._friction.ensure(nw * 2 * N_PATCHES))
+                                                          memory=self._friction.ensure(nw * 2 * N_PATCHES),
+                                                          strip_mu=self._friction.strip_mu)
             self._fused = TableFastsim(sums.pk, sums.approach, sums.trig, sums.out, sums.pick, self._power,
                                        contact=g, **self._fastsim, **law)
         self._kernel = g
