@@ -52,6 +52,13 @@ k = k0 (α∞ + (1 − α∞)/(1 + β ε)), ε = G π a_e b_e k0 C11 w / (4 μ N
 grid's contact elements (their count n_in, the extent in elements along x and y, the same for
 every patch of a fixed grid over ±scale·(a, b)), C11 from 1/C11 interpolated in a_e/b_e (an
 a_e/b_e outside the table sets ``outside``), w = √(ξ² + ν²), ν = η + φ a_e (η where |ν| < |η|).
+A profile (Coulomb μ across the rail profile: K > 0 points (y_r [m], μ) after the row's LAW
+columns, ``np.interp``'s rule) gives strip j of a patch μ(y_r) at y_r = y_rail + s_c y_j cos γ
+(s_c = +1 on the left wheel, −1 on the right: the table's tangent axis t₂ points to +y of the
+track on both, the rail coordinate towards the field side); ``strip_mu`` (nw · 2 · P, ny)
+holds each strip's μ (the law's μ on every strip otherwise), which the march takes as its
+traction bound (:func:`railti.kernels.fastsim_strips.march`); the patch's μ is then their
+mean (CONTACT's f_eff, the slope reduction's), the flexibilities blended with the first's.
 """
 
 import math
