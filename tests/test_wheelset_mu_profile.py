@@ -128,6 +128,8 @@ def test_case_reads_mu_profile_and_the_cli_reports_it(tmp_path, capsys):
     assert main(["wheelset", str(path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["settings"]["friction"]["mu_profile"] == [[-0.01, 0.4], [0.0, 0.1]]
+    assert main(["wheelset", str(path)]) == 0
+    assert "friction across the profile (mu 0.1 … 0.4 over y_rail -0.01 … 0 m)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("tangential, extra, key", [

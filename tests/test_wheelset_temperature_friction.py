@@ -109,3 +109,5 @@ def test_cli_json_reports_the_temperature_law(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["settings"]["friction"] == {"law": "temperature", "mu_reference": 0.4, "t_ref": 30.0, "d_mu": -0.2,
                                            "dt_heat": 200.0, "memory_distance": 0.0, "memory_velocity": 0.01}
+    assert main(["wheelset", str(path)]) == 0          # the text summary names the law
+    assert "friction temperature (mu 0.4 -> 0.2 from 30 to 230 °C)" in capsys.readouterr().out

@@ -319,11 +319,22 @@ def format_table(out: dict) -> str:
             lines.append(f"{'':>20}longitudinal force {pos['longitudinal_force']:g} N: pitch rate "
                          f"{pos['pitch_rate']:.8g} rad/s solved for")
     fric = out["settings"].get("friction")
-    law = (f", friction {fric['law']} (mu {fric['mu_static']:.4g} -> {fric['mu_kinetic']:.4g})"
-           if fric else f", mu {out['settings']['mu']:g}" if "mu" in out["settings"] else "")
+    law = _friction_text(fric) if fric else f", mu {out['settings']['mu']:g}" if "mu" in out["settings"] else ""
     lines.append(f"elapsed {out['elapsed_s']:.3f} s; normal {out['settings']['normal']}, "
                  f"tangential {out['settings']['tangential']}{law}")
     return "\n".join(lines)
+
+
+def _friction_text(fric: dict) -> str:
+    """The summary line's friction (``--json``'s settings.friction)."""
+    if fric["law"] == "temperature":
+        return (f", friction temperature (mu {fric['mu_reference']:.4g} -> {fric['mu_reference'] + fric['d_mu']:.4g} "
+                f"from {fric['t_ref']:g} to {fric['t_ref'] + fric['dt_heat']:g} °C)")
+    if "mu_profile" in fric:
+        (y0, _m0), (y1, _m1) = fric["mu_profile"][0], fric["mu_profile"][-1]
+        mus = [mu for _y, mu in fric["mu_profile"]]
+        return f", friction across the profile (mu {min(mus):.4g} … {max(mus):.4g} over y_rail {y0:g} … {y1:g} m)"
+    return f", friction {fric['law']} (mu {fric['mu_static']:.4g} -> {fric['mu_kinetic']:.4g})"
 
 
 def _g(value) -> str:
