@@ -172,27 +172,34 @@ def _heat_bodies(t: Table, friction, temperature: "Temperature | None"):
     return FrictionLaw.make(replace(law, wheel=temperature.wheel, rail=temperature.rail))
 
 
-def read_mu_profile(t: Table, tangential: str, where: str):
+def _mu_table(t: Table, key: str, others: tuple[str, ...], what: str, bounds: tuple[float, float]):
+    """The pairs [[x, mu], ...] of ``key`` (x ``what`` within ``bounds``, strictly increasing;
+    each mu a friction coefficient), not with any of the keys ``others``: (x, mu) lists."""
+    for other in others:
+        if t.has(other):
+            raise t.error(other, f"with {key} (μ across the rail profile): give one of them")
+    table = t.raw(key)
+    if not isinstance(table, list) or not table or not all(isinstance(r, list) and len(r) == 2 for r in table):
+        raise t.error(key, f"must be a list of pairs [{what}, mu], got {table!r}")
+    x = [t.check_number(key, r[0], ge=bounds[0], le=bounds[1], why=what) for r in table]
+    mu = [t.check_number(key, r[1], gt=MU_LIMITS[0], le=MU_LIMITS[1], why="friction coefficient") for r in table]
+    if any(b <= a for a, b in zip(x, x[1:])):
+        raise t.error(key, f"the values of {what} must be strictly increasing")
+    return x, mu
+
+
+def read_mu_profile(t: Table, tangential: str, where: tuple[str, ...]):
     """mu_profile = [[y_rail [m], mu], ...]: Coulomb μ across the rail profile within each
     patch, per FASTSIM strip and TANG grid row
     (:class:`~railti.model.contact.friction.FrictionAcrossProfile`; also the scenario's);
     not with a friction_law, mu or mu_by_angle; ``where`` the tangential theories that take it."""
     from railti.model.contact.friction import FrictionAcrossProfile
 
-    for other in ("friction_law", "mu", "mu_by_angle"):
-        if t.has(other):
-            raise t.error(other, "with mu_profile (μ across the rail profile): give one of them")
+    y, mu = _mu_table(t, "mu_profile", ("friction_law", "mu", "mu_by_angle"), "rail profile coordinate y_rail [m]",
+                      (-0.2, 0.2))
     if tangential not in where:
         raise t.error("mu_profile", f"μ per strip or grid row is solved by tangential = "
                                     f"{' or '.join(map(repr, where))}; the case uses {tangential!r}")
-    table = t.raw("mu_profile")
-    if not isinstance(table, list) or not table or not all(isinstance(r, list) and len(r) == 2 for r in table):
-        raise t.error("mu_profile", f"must be a list of pairs [y_rail [m], mu], got {table!r}")
-    y = [t.check_number("mu_profile", r[0], ge=-0.2, le=0.2, why="rail profile coordinate y_rail [m]") for r in table]
-    mu = [t.check_number("mu_profile", r[1], gt=MU_LIMITS[0], le=MU_LIMITS[1], why="friction coefficient")
-          for r in table]
-    if any(b <= a for a, b in zip(y, y[1:])):
-        raise t.error("mu_profile", "the y_rail values must be strictly increasing")
     return FrictionAcrossProfile.make(y, mu)
 
 
@@ -206,17 +213,7 @@ def _mu_by_angle(t: Table):
     (:class:`~railti.model.contact.friction.FrictionAcrossRail`), not with a friction_law or mu."""
     from railti.model.contact.friction import FrictionAcrossRail
 
-    for other in ("friction_law", "mu", "mu_profile"):
-        if t.has(other):
-            raise t.error(other, "with mu_by_angle (μ across the rail profile): give one of them")
-    table = t.raw("mu_by_angle")
-    if not isinstance(table, list) or not table or not all(isinstance(r, list) and len(r) == 2 for r in table):
-        raise t.error("mu_by_angle", f"must be a list of pairs [contact angle [rad], mu], got {table!r}")
-    angles = [t.check_number("mu_by_angle", r[0], ge=-1.6, le=1.6, why="contact angle [rad]") for r in table]
-    mu = [t.check_number("mu_by_angle", r[1], gt=MU_LIMITS[0], le=MU_LIMITS[1], why="friction coefficient")
-          for r in table]
-    if any(b <= a for a, b in zip(angles, angles[1:])):
-        raise t.error("mu_by_angle", "the contact angles must be strictly increasing")
+    angles, mu = _mu_table(t, "mu_by_angle", ("friction_law", "mu", "mu_profile"), "contact angle [rad]", (-1.6, 1.6))
     return FrictionAcrossRail.make(angles, mu)
 
 
