@@ -25,7 +25,7 @@ from railti.model.contact.problem import ContactProblem, Ellipse, Kinematics
 from railti.model.contact.tangential import fastsim, kalker
 from railti.model.contact.tangential.fastsim_theory import Fastsim
 from railti.model.materials import ContactMaterial, Material
-from railti.model.wheel_rail.table_friction import TableFriction
+from railti.model.wheel_rail.table_friction import TableFriction, recorder_rows
 
 G, NU, V, DT = 8.2e10, 0.28, 30.0, 1e-4
 MAT = ContactMaterial.of(Material.from_G_nu(G, NU))
@@ -201,7 +201,7 @@ def test_scenario_keys_reach_the_contact():
 
 @pytest.mark.parametrize("slope", ["", "slope_reduction = [0.54, 0.02, 0.62]\n"])
 def test_recorders_solve_the_patches_with_the_runs_friction(slope):
-    # the wear and patch recorders solve the run's patches again (TabulatedContact.fastsim_rows
+    # the wear and patch recorders solve the run's patches again (table_friction.recorder_rows
     # with patch_geometry's "mu"): on the run's own grid they give the run's forces (1e-12 of
     # μ_s N; the slope factors from NumPy instead of the launch)
     from railti.kernels.fastsim_strips import fastsim as kernel
@@ -215,8 +215,8 @@ def test_recorders_solve_the_patches_with_the_runs_friction(slope):
     on = g["in_contact"].reshape(-1)
     pick = {k: v.reshape((-1,) + v.shape[3:])[on] for k, v in g.items()}
     assert 0.2 <= pick["mu"].min() and pick["mu"].max() <= 0.4 and pick["mu"].min() < 0.39
-    rows = table.fastsim_rows(pick["a"], pick["b"], pick["normal"], pick["creepage"], pick["mu"], sim.vehicle.speed,
-                              grid=table.grid)
+    rows = recorder_rows(table, pick["a"], pick["b"], pick["normal"], pick["creepage"], pick["mu"], sim.vehicle.speed,
+                         grid=table.grid)
     totals, _ = kernel(rows, *table.grid)
     expected = table.last.patch_tangential.reshape(-1, 3)[on]
     np.testing.assert_allclose(totals[:, :3], expected, rtol=0, atol=1e-12 * 0.4 * pick["normal"].max())

@@ -110,10 +110,11 @@ def _table_fields(sim, table, g: dict, skip: set[int]) -> dict[int, list[PatchFi
 
 def _fastsim(sim, table, pick: dict, slots, nx: int, ny: int):
     """FASTSIM with its grids for the picked patches (at the slot indices ``slots``), with the
-    run's options and friction (TabulatedContact.fastsim_grids)."""
+    run's options and friction (railti.model.wheel_rail.table_friction.recorder_grids)."""
     from railti.model.contact.tangential import theory
+    from railti.model.wheel_rail.table_friction import recorder_grids
 
     method = theory("fastsim", grid=(nx, ny))
-    totals, grids = table.fastsim_grids(pick, slots, sim.vehicle.speed, grid=(nx, ny), scale=method.scale,
-                                        **method._kernel_options())
+    totals, grids = recorder_grids(table, pick, slots, sim.vehicle.speed, grid=(nx, ny), scale=method.scale,
+                                   **method._kernel_options())
     return grids, totals

@@ -171,6 +171,7 @@ class WearRecorder:
         if not self._pending:
             return
         from railti.kernels.fastsim_wear import fastsim_wear
+        from railti.model.wheel_rail.table_friction import recorder_rows
 
         pending, self._pending = self._pending, []
         slots = pending[0][1].size                      # nw · 2 · P patch slots per sample
@@ -184,11 +185,11 @@ class WearRecorder:
         V = self.sim.vehicle.speed
         nx, ny = self.grid
         a, b = take("a"), take("b")
-        # the run's friction: a friction law's μ of each patch (TabulatedContact.fastsim_rows)
-        rows = self.table.fastsim_rows(a, b, take("normal"), take("creepage", (3,)),
-                                       take("mu") if "mu" in pending[0][0] else None, V, grid=self.grid,
-                                       bound=self.bound, flexibility=self.flexibility,
-                                       spin_offset=self.spin_offset, pressure_scale=self.pressure_scale)
+        # the run's friction: a friction law's μ of each patch (table_friction.recorder_rows)
+        rows = recorder_rows(self.table, a, b, take("normal"), take("creepage", (3,)),
+                             take("mu") if "mu" in pending[0][0] else None, V, grid=self.grid,
+                             bound=self.bound, flexibility=self.flexibility,
+                             spin_offset=self.spin_offset, pressure_scale=self.pressure_scale)
         # one thread: a batch's few hundred µs of march gain nothing from the pool, whose
         # threads on a loaded machine were measured to take 13 ms to all get the CPU
         _totals, rate, worn = fastsim_wear(rows, nx, ny, *self.form, serial=True)

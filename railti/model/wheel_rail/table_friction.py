@@ -217,3 +217,34 @@ def _grid_contact_elements(grid: tuple[int, int], scale: tuple[float, float]) ->
     if not ix.size:
         raise InputError(f"FASTSIM grid {nx} x {ny} over ±{scale} of the ellipse: no element inside it")
     return int(inside.sum()), int(ix.max() - ix.min() + 1), int(iy.max() - iy.min() + 1)
+
+
+def recorder_rows(table, a, b, normal_force, creepage, mu, speed: float, *, grid: tuple[int, int],
+                  scale: tuple[float, float] = (1.0, 1.0), **options) -> np.ndarray:
+    """FASTSIM's parameter rows for the run's patches solved again by a recorder on its
+    ``grid`` (:func:`railti.model.contact.tangential.fastsim.patch_rows` and its ``options``)
+    with the friction of ``table`` (a TabulatedContact): ``mu`` (k,) the patches' μ of the
+    evaluation (its patch_geometry's "mu") with a friction law, else ignored (its Coulomb
+    ``mu``)."""
+    state, m = table.friction, table.material
+    if state is None:
+        return fastsim.patch_rows(a, b, normal_force, creepage, table.mu, speed, m.G, m.nu, scale=scale, **options)
+    return state.rows(a, b, normal_force, creepage, table.mu if mu is None else mu, speed, m, grid=grid,
+                      scale=scale, **options)
+
+
+def recorder_grids(table, pick: dict, slots: np.ndarray, speed: float, *, grid: tuple[int, int],
+                   scale: tuple[float, float] = (1.0, 1.0), **options):
+    """FASTSIM with its grids ((totals (k, len(TOTALS)), FastsimGrids (k, nx, ny)), as
+    :func:`railti.kernels.fastsim_strips.fastsim` with ``store_tractions``) of the patches
+    ``pick`` (``table``'s patch_geometry columns at the slot indices ``slots`` (k,)) on a
+    recorder's ``grid``, with the friction of ``table`` (:func:`recorder_rows`; μ across the
+    rail profile: per strip, one patch at a time)."""
+    state = table.friction
+    if state is not None and state.profile is not None:
+        return state.grids(pick, slots, speed, table.material, grid=grid, scale=scale, **options)
+    from railti.kernels.fastsim_strips import fastsim as kernel
+
+    rows = recorder_rows(table, pick["a"], pick["b"], pick["normal"], pick["creepage"], pick.get("mu"), speed,
+                         grid=grid, scale=scale, **options)
+    return kernel(rows, *grid, store_tractions=True)

@@ -666,14 +666,14 @@ class TabulatedContact:
         self.grid = grid
         # the theory's batch for the patches in contact, bound here once (BatchSolve)
         chosen = theory(tangential, grid=grid)
-        self._friction = None   # railti.model.wheel_rail.table_friction.TableFriction: a law's state
+        self.friction = None    # railti.model.wheel_rail.table_friction.TableFriction: a law's state
         if isinstance(friction, (FrictionLaw, FrictionAcrossProfile)) or slope_reduction is not None:
             from railti.model.wheel_rail.table_friction import TableFriction
 
             if chosen.name != "fastsim" or chosen.element_size is not None:
                 raise InputError(f"contact.tangential = {tangential!r}: a friction law or slope reduction "
                                  "is solved by FASTSIM on its grid only")
-            self._friction = TableFriction(friction, time_step=time_step, grid=grid, scale=tuple(chosen.scale),
+            self.friction = TableFriction(friction, time_step=time_step, grid=grid, scale=tuple(chosen.scale),
                                            G=material.G, slope_reduction=slope_reduction, slots_per_wheel=N_PATCHES)
             self._options = chosen._kernel_options()
         else:
@@ -701,50 +701,20 @@ class TabulatedContact:
     def end_step(self) -> None:
         """After a time step's last evaluation: a friction law's memory of it for the next
         step's (:meth:`railti.model.wheel_rail.table_friction.TableFriction.commit`)."""
-        if self._friction is not None:
-            self._friction.commit()
+        if self.friction is not None:
+            self.friction.commit()
 
     def forget_friction(self) -> None:
         """A friction law's memory cleared (a run's start: steady μ)."""
-        if self._friction is not None:
-            self._friction.forget()
-
-    def fastsim_rows(self, a, b, normal_force, creepage, mu, speed: float, *, grid: tuple[int, int],
-                     scale: tuple[float, float] = (1.0, 1.0), **options) -> np.ndarray:
-        """FASTSIM's parameter rows for the run's patches solved again on a recorder's ``grid``
-        (:func:`railti.model.contact.tangential.fastsim.patch_rows` and its ``options``) with
-        this contact's friction: ``mu`` (k,) the patches' μ of the evaluation
-        (:meth:`patch_geometry`'s "mu") with a friction law, else ignored (μ = ``mu`` of the
-        contact)."""
-        if self._friction is None:
-            from railti.model.contact.tangential.fastsim import patch_rows
-
-            m = self.material
-            return patch_rows(a, b, normal_force, creepage, self.mu, speed, m.G, m.nu, scale=scale, **options)
-        return self._friction.rows(a, b, normal_force, creepage, self.mu if mu is None else mu, speed, self.material,
-                                   grid=grid, scale=scale, **options)
-
-    def fastsim_grids(self, pick: dict, slots: np.ndarray, speed: float, *, grid: tuple[int, int],
-                      scale: tuple[float, float] = (1.0, 1.0), **options):
-        """FASTSIM with its grids ((totals (k, len(TOTALS)), FastsimGrids (k, nx, ny)), as
-        :func:`railti.kernels.fastsim_strips.fastsim` with ``store_tractions``) of the patches
-        ``pick`` (:meth:`patch_geometry`'s columns at the slot indices ``slots`` (k,)) on a
-        recorder's ``grid``, with this contact's friction (:meth:`fastsim_rows`; μ across the
-        rail profile: per strip, one patch at a time)."""
-        if self._friction is not None and self._friction.profile is not None:
-            return self._friction.grids(pick, slots, speed, self.material, grid=grid, scale=scale, **options)
-        from railti.kernels.fastsim_strips import fastsim
-
-        rows = self.fastsim_rows(pick["a"], pick["b"], pick["normal"], pick["creepage"], pick.get("mu"), speed,
-                                 grid=grid, scale=scale, **options)
-        return fastsim(rows, *grid, store_tractions=True)
+        if self.friction is not None:
+            self.friction.forget()
 
     def patch_mu(self) -> np.ndarray | None:
         """μ (nw, 2, P) of each patch slot in the last evaluation with a friction law (μ_s where
         not in contact; a copy), None with Coulomb μ (``mu``)."""
-        if self._friction is None or self._friction.slip_law is None or not self._friction.memory.size:
+        if self.friction is None or self.friction.slip_law is None or not self.friction.memory.size:
             return None
-        return self._friction.memory[1].reshape(-1, 2, N_PATCHES).copy()
+        return self.friction.memory[1].reshape(-1, 2, N_PATCHES).copy()
 
     @property
     def last(self) -> ContactDetail | None:
@@ -773,8 +743,8 @@ class TabulatedContact:
         (…, 3), contact_angle [rad], in_contact, y_rail and y_wheel [m] (profile coordinates),
         rolling_radius R [m], x [m] the track distance of the contact, alpha [rad] the wheel's
         material angle there — what a wear map of the rail and of the wheel needs; with a
-        friction law "mu", each slot's μ (:meth:`fastsim_rows`). None before the first
-        evaluation."""
+        friction law "mu", each slot's μ (:func:`railti.model.wheel_rail.table_friction.recorder_rows`).
+        None before the first evaluation."""
         g = self._kernel
         if g is None:
             return None
@@ -923,15 +893,15 @@ class TabulatedContact:
             R = PATCH_ROW
             flat = pk.reshape(-1, len(R))
             rows = flat.take(on, axis=0)
-            if self._friction is None:
+            if self.friction is None:
                 totals = self._creep(rows[:, R.a], rows[:, R.b], rows[:, R.normal], rows[:, _CREEPAGE], V)
             else:
-                self._friction.ensure(flat.shape[0])
-                totals = self._friction.solve(on, rows, V, self.material, self._options)
+                self.friction.ensure(flat.shape[0])
+                totals = self.friction.solve(on, rows, V, self.material, self._options)
             flat[on, _FORCES] = totals[:, :3]
             flat_power[on] = totals[:, 3]
-        elif self._friction is not None:
-            self._friction.ensure(flat_power.size)[1] = self._friction.static
+        elif self.friction is not None:
+            self.friction.ensure(flat_power.size)[1] = self.friction.static
 
     def _count(self, t0: float, t1: float, t2: float, t3: float) -> None:
         """Add one evaluation's stage times [s] to ``times``: geometry t0–t1 and from t3 on,
@@ -969,9 +939,9 @@ class TabulatedContact:
             from railti.kernels.table_fastsim import TableFastsim
 
             sums = self._sums
-            law = {} if self._friction is None else dict(law=self._friction.law,
-                                                          memory=self._friction.ensure(nw * 2 * N_PATCHES),
-                                                          strip_mu=self._friction.strip_mu)
+            law = {} if self.friction is None else dict(law=self.friction.law,
+                                                          memory=self.friction.ensure(nw * 2 * N_PATCHES),
+                                                          strip_mu=self.friction.strip_mu)
             self._fused = TableFastsim(sums.pk, sums.approach, sums.trig, sums.out, sums.pick, self._power,
                                        contact=g, **self._fastsim, **law)
         self._kernel = g
