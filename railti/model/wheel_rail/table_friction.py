@@ -16,7 +16,12 @@ stages, the end of the step, a corrected one) relaxes from the same μ_before; :
 after the step's last evaluation makes its μ the next step's.
 
 ``slope_reduction`` (k0, α∞, β): the modified FASTSIM (:mod:`railti.model.contact.tangential.fastsim_slope`)
-at the march's μ, with Coulomb μ as with a law.
+at the march's μ, with Coulomb μ as with a law. μ across the rail profile
+(:class:`~railti.model.contact.friction.FrictionAcrossProfile`, ``mu_profile``): Coulomb μ per
+strip at its rail coordinate (:mod:`railti.kernels.table_fastsim`'s profile).
+
+The recorders that solve the run's patches again (the wear maps, the patch fields) take the
+same friction through :func:`recorder_rows` and :func:`recorder_grids`.
 
 The kernel (:mod:`railti.kernels.table_fastsim`, its ``law`` row and ``memory`` buffer) and
 :meth:`TableFriction.solve`, the NumPy formulation with FASTSIM's batch (the fallback where an
@@ -28,11 +33,12 @@ from __future__ import annotations
 import numpy as np
 
 from railti.errors import InputError
-from railti.kernels.table_fastsim import LAW, LAW_KINDS
 from railti.kernels.contact_table import PATCH_ROW
+from railti.kernels.table_fastsim import LAW, LAW_KINDS
 from railti.model.contact.friction import Friction, FrictionAcrossProfile, FrictionLaw, SlipVelocityLaw
 from railti.model.contact.problem import Ellipse
 from railti.model.contact.tangential import fastsim, fastsim_friction, fastsim_slope
+
 
 def law_of(friction: Friction) -> SlipVelocityLaw | None:
     """The slip-velocity law of ``friction``, None for Coulomb μ or μ across the rail profile
@@ -53,8 +59,9 @@ def law_of(friction: Friction) -> SlipVelocityLaw | None:
 
 class TableFriction:
     """The state of the table patches' friction law (module docstring). ``friction`` a
-    :class:`~railti.model.contact.friction.Friction` (Coulomb μ: only with a slope reduction)
-    or a FrictionLaw with a slip-velocity law; time_step dt [s] (> 0 with a memory); grid (nx,
+    :class:`~railti.model.contact.friction.Friction` (Coulomb μ: only with a slope reduction),
+    a FrictionLaw with a slip-velocity law or a
+    :class:`~railti.model.contact.friction.FrictionAcrossProfile` (μ per strip); time_step dt [s] (> 0 with a memory); grid (nx,
     ny) and scale (sx, sy) of the FASTSIM grid over ±scale·(a, b); G [Pa]; slope_reduction
     (k0, α∞, β) or None; slots_per_wheel P (the table's patch slots). ``law`` (len(LAW) + 2K,)
     the kernel's row; ``memory`` (2, nw · 2 · P) and ``strip_mu`` (nw · 2 · P, ny) after
