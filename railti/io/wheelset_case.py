@@ -24,7 +24,10 @@ track, one or more positions. All values SI; unknown keys and sections are error
                   [tangential], CONTACT's slip-velocity laws: FASTSIM takes μ at each patch's
                   rigid slip velocity, TANG per element); or mu_by_angle = [[contact
                   angle [rad], mu], ...] (Coulomb μ per patch at its contact angle, positive
-                  towards the track centre: e.g. a lubricated gauge face);
+                  towards the track centre: e.g. a lubricated gauge face); or mu_profile =
+                  [[y_rail [m], mu], ...] (Coulomb μ across the rail profile within each
+                  patch: FASTSIM per strip, TANG per grid row); or (TANG, with
+                  [temperature]) friction_law = "temperature";
                   element_size [m]; spin = "uniform" | "local" (TANG: the reference point's
                   spin over the patch, or each element's own); combine_distance [m]
                   (exact normal: patches closer than this share one grid)
@@ -138,17 +141,71 @@ class WheelsetCase:
 
 def _friction(t: Table, tangential: str):
     """[contact]'s friction_law (a slip-velocity law for FASTSIM or TANG), mu_by_angle (Coulomb
-    μ per patch at its contact angle) or None (Coulomb mu); the temperature law and
-    mu_profile are not for ``railti wheelset``."""
+    μ per patch at its contact angle), mu_profile (Coulomb μ across the rail profile within
+    each patch), friction_law = "temperature" for TANG (its bodies from [temperature]:
+    :func:`_heat_bodies`) or None (Coulomb mu)."""
     if t.has("mu_by_angle"):
         return _mu_by_angle(t)
     if t.has("mu_profile"):
-        raise t.error("mu_profile", "μ across the patch is a setting of railti contact; not used by "
-                                    "railti wheelset (give mu or a friction_law)")
-    if t.string("friction_law", "coulomb") == "temperature":
-        raise t.error("friction_law", "\"temperature\" needs the surface temperature of the patch "
-                                      "(railti contact's [temperature]); not in railti wheelset")
+        return _mu_profile(t, tangential)
+    if t.string("friction_law", "coulomb") == "temperature" and tangential != "exact":
+        raise t.error("friction_law", "\"temperature\" is solved by TANG (tangential = \"exact\"); "
+                                      "FASTSIM has none, as CONTACT's input check refuses L = 6 with its "
+                                      "FASTSIM (\"Temperature dep. friction not supported for FASTSIM\"); "
+                                      f"the case uses tangential = {tangential!r}")
     return read_friction_law(t, tangential)
+
+
+def _heat_bodies(t: Table, friction, temperature: "Temperature | None"):
+    """``friction`` with a temperature law given [temperature]'s bodies (their surface
+    temperature sets μ, CONTACT's L = 6); other friction as it is."""
+    from dataclasses import replace
+
+    from railti.model.contact.friction import FrictionLaw, TemperatureLaw
+
+    law = getattr(friction, "law", None)
+    if not isinstance(law, TemperatureLaw):
+        return friction
+    if temperature is None:
+        raise t.error("friction_law", "\"temperature\" needs a [temperature] table (the bodies' thermal "
+                                      "constants; an empty one takes steel at 20 °C)")
+    return FrictionLaw.make(replace(law, wheel=temperature.wheel, rail=temperature.rail))
+
+
+def _mu_table(t: Table, key: str, others: tuple[str, ...], what: str, bounds: tuple[float, float]):
+    """The pairs [[x, mu], ...] of ``key`` (x ``what`` within ``bounds``, strictly increasing;
+    each mu a friction coefficient), not with any of the keys ``others``: (x, mu) lists."""
+    for other in others:
+        if t.has(other):
+            raise t.error(other, f"with {key} (μ across the rail profile): give one of them")
+    table = t.raw(key)
+    if not isinstance(table, list) or not table or not all(isinstance(r, list) and len(r) == 2 for r in table):
+        raise t.error(key, f"must be a list of pairs [{what}, mu], got {table!r}")
+    x = [t.check_number(key, r[0], ge=bounds[0], le=bounds[1], why=what) for r in table]
+    mu = [t.check_number(key, r[1], gt=MU_LIMITS[0], le=MU_LIMITS[1], why="friction coefficient") for r in table]
+    if any(b <= a for a, b in zip(x, x[1:])):
+        raise t.error(key, f"the values of {what} must be strictly increasing")
+    return x, mu
+
+
+def read_mu_profile(t: Table, tangential: str, where: tuple[str, ...]):
+    """mu_profile = [[y_rail [m], mu], ...]: Coulomb μ across the rail profile within each
+    patch, per FASTSIM strip and TANG grid row
+    (:class:`~railti.model.contact.friction.FrictionAcrossProfile`; also the scenario's);
+    not with a friction_law, mu or mu_by_angle; ``where`` the tangential theories that take it."""
+    from railti.model.contact.friction import FrictionAcrossProfile
+
+    y, mu = _mu_table(t, "mu_profile", ("friction_law", "mu", "mu_by_angle"), "rail profile coordinate y_rail [m]",
+                      (-0.2, 0.2))
+    if tangential not in where:
+        raise t.error("mu_profile", f"μ per strip or grid row is solved by tangential = "
+                                    f"{' or '.join(map(repr, where))}; the case uses {tangential!r}")
+    return FrictionAcrossProfile.make(y, mu)
+
+
+def _mu_profile(t: Table, tangential: str):
+    """[contact] mu_profile of ``railti wheelset``: FASTSIM's strips, TANG's grid rows."""
+    return read_mu_profile(t, tangential, ("fastsim", "exact"))
 
 
 def _mu_by_angle(t: Table):
@@ -156,17 +213,7 @@ def _mu_by_angle(t: Table):
     (:class:`~railti.model.contact.friction.FrictionAcrossRail`), not with a friction_law or mu."""
     from railti.model.contact.friction import FrictionAcrossRail
 
-    for other in ("friction_law", "mu"):
-        if t.has(other):
-            raise t.error(other, "with mu_by_angle (μ across the rail profile): give one of them")
-    table = t.raw("mu_by_angle")
-    if not isinstance(table, list) or not table or not all(isinstance(r, list) and len(r) == 2 for r in table):
-        raise t.error("mu_by_angle", f"must be a list of pairs [contact angle [rad], mu], got {table!r}")
-    angles = [t.check_number("mu_by_angle", r[0], ge=-1.6, le=1.6, why="contact angle [rad]") for r in table]
-    mu = [t.check_number("mu_by_angle", r[1], gt=MU_LIMITS[0], le=MU_LIMITS[1], why="friction coefficient")
-          for r in table]
-    if any(b <= a for a, b in zip(angles, angles[1:])):
-        raise t.error("mu_by_angle", "the contact angles must be strictly increasing")
+    angles, mu = _mu_table(t, "mu_by_angle", ("friction_law", "mu", "mu_profile"), "contact angle [rad]", (-1.6, 1.6))
     return FrictionAcrossRail.make(angles, mu)
 
 
@@ -327,6 +374,7 @@ def parse_wheelset_case(data: dict, source: str = "", base: Path = Path("."),
                                       f"{' or '.join(map(repr, names(grid_result=True)))}, the case "
                                       f"has {tangential!r}")
     temperature = _per_element(top, "temperature", normal, tangential, read_temperature)
+    friction = _heat_bodies(contact, friction, temperature)
     subsurface = _per_element(top, "subsurface", normal, tangential,
                               lambda t: read_subsurface(t, points=False))
     top.done()
