@@ -8,6 +8,7 @@ from railti.errors import InputError, SolverError
 from railti.kernels.influence import influence_kernels
 from railti.model.contact.normal import hertz
 from railti.model.contact.grid import Grid
+from railti.model.contact.halfspace import halfspace
 from railti.model.contact.normal.norm import solve_normal
 from railti.model.materials import ContactMaterial
 
@@ -154,7 +155,9 @@ def test_window_solution_equals_the_full_grid(prescribed, monkeypatch):
     h = grid.quadratic_gap(1.0, 2.0)
     kw = {"force": 1.0e4} if prescribed == "force" else {"approach": hz.approach}
     windowed = solve_normal(grid, h, STEEL, tol=1e-10, **kw)
-    assert norm._window(grid, h < windowed.approach) is not None  # the box was used
+    w = norm._operators(halfspace(grid, STEEL)).work
+    w.h[...] = h
+    assert norm._window(w, grid, windowed.approach, 0.0, 0.0)[0] is not None  # the box was used
     monkeypatch.setattr(norm, "_WINDOW_SHARE", 0.0)  # no box is small enough: full grid
     full = solve_normal(grid, h, STEEL, tol=1e-10, **kw)
     np.testing.assert_array_equal(windowed.contact, full.contact)

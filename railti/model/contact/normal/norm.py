@@ -117,25 +117,32 @@ def solve_normal(grid: Grid, h, material: ContactMaterial, *, force: float | Non
         if u is not None:
             u *= factor
 
+    ops = _operators(space)
+    w = ops.work
     if approach is not None and not np.any(p > 0.0) and np.all(h >= approach):
-        return _result(grid, p, h - approach, float(approach), 0, 0.0, normals)
+        w.start(h, p, None, dA, approach)
+        w.u[...] = 0.0
+        return _finish(ops, grid, 0, normals)
 
     # Contact lies where h < δ (there e = 0 needs u = δ − h > 0; elsewhere e ≥ u ≥ 0 with
     # p = 0): the problem is solved on the box of that set when it is small against the grid.
     # With the approach prescribed the box is known; with the force prescribed, δ is first
-    # found to 1e-3 on the whole grid, and the box is checked against the final δ.
-    it = 0
+    # found to 1e-3 on the whole grid, and the box is checked against the final δ. Each pass
+    # leaves p and u = A p in the work arrays of the grid (w).
+    w.h[...] = h
     if approach is not None:
-        window = _window(grid, h < approach)
-        p, u, it, delta = _solve_on(space, window, h, p, u, force, approach, tol, max_iter)
+        window, _ = _window(w, grid, approach, 0.0, 0.0)
+        it, delta = _solve_on(space, window, h, p, u, force, approach, tol, max_iter)
     else:
-        if _window(grid, h < h.min() + 0.5 * (h.max() - h.min())) is not None:
-            p, u, it, delta = _iterate(space, h, p, u, force, None, max(tol, _FIRST_PASS_TOL), max_iter)
+        window, h_min = _window(w, grid, 0.0, 0.5, 0.5)  # below halfway between min h and max h
+        if window is not None:
+            it, delta = _iterate(space, h, p, u, force, None, max(tol, _FIRST_PASS_TOL), max_iter)
         else:
             delta = None  # the contact may cover most of the grid: no window
         while delta is not None:
-            window = _window(grid, h < delta + _DELTA_MARGIN * (delta - h.min()))
-            p, u, more, delta = _solve_on(space, window, h, p, u, force, None, tol, max_iter - it)
+            p, u = w.p.copy(), w.u.copy()
+            window, _ = _window(w, grid, delta + _DELTA_MARGIN * (delta - h_min), 0.0, 0.0)
+            more, delta = _solve_on(space, window, h, p, u, force, None, tol, max_iter - it)
             it += more
             if window is None:
                 break
@@ -144,12 +151,8 @@ def solve_normal(grid: Grid, h, material: ContactMaterial, *, force: float | Non
             if not np.any((h < delta) & outside):
                 break
         else:
-            p, u, it, delta = _iterate(space, h, p, u, force, None, tol, max_iter)
-    e = (_displacement(space, p) if u is None else u) + h
-    if force is not None:
-        delta = float(e[p > 0.0].mean())
-    e -= delta
-    return _result(grid, p, e, float(delta), it, _residual(p, e, delta), normals)
+            it, delta = _iterate(space, h, p, u, force, None, tol, max_iter)
+    return _finish(ops, grid, it, normals)
 
 
 #: Hertz's start (:func:`_quadratic_start`) is taken where h departs from its quadratic form
@@ -198,15 +201,17 @@ def _quadratic_start(grid: Grid, h: np.ndarray, material: ContactMaterial, force
             return None
     except InputError:
         return None
-    x = (np.arange(grid.nx) - i) * dx - sx      # from the minimum [m]
-    y = (np.arange(grid.ny) - j) * dy - sy
-    r2 = (x * x / (hz.a * hz.a))[:, None] + (y * y / (hz.b * hz.b))[None, :]
-    q = (q_min + A * x * x)[:, None] + (B * y * y)[None, :] + C * x[:, None] * y[None, :]
-    near = r2 < _FIT_REACH ** 2
-    if not np.any(near) or np.abs(q - h)[near].max() > _QUADRATIC_FIT_TOL * hz.approach:
+    # p and the fit over the grid in one pass (norm_cg._hertz_start), x and y from the minimum
+    from railti.kernels import norm_cg
+
+    w = _operators(halfspace(grid, material)).work
+    w.h[...] = h
+    w.hertz_in[:] = (i, j, dx, dy, sx, sy, A, B, C, q_min, hz.a, hz.b, hz.p0, _FIT_REACH ** 2)
+    w.hertz_start()
+    misfit, near, loaded, _ = w.hertz_out.tolist()
+    if near == 0.0 or misfit > _QUADRATIC_FIT_TOL * hz.approach or loaded == 0.0:
         return None
-    p = hz.p0 * np.sqrt(np.clip(1.0 - r2, 0.0, None))
-    return p if np.any(p > 0.0) else None
+    return w.p.copy()
 
 
 def _hertzian_start(space, h: np.ndarray, *, force=None, approach=None):
@@ -246,32 +251,43 @@ _FIRST_PASS_TOL = 1e-3     # relative pressure change of the whole-grid pass (fo
 _DELTA_MARGIN = 0.05       # the box covers h < δ + 5 % of (δ − min h)
 
 
-def _window(grid: Grid, mask: np.ndarray) -> tuple[slice, slice] | None:
-    """The bounding box of ``mask`` widened by one element, or None when it is empty or
-    would hold more than _WINDOW_SHARE of the grid."""
-    box = grid.box(mask)
-    if box is None or grid.part(*box).size > _WINDOW_SHARE * grid.size:
-        return None
-    return box
+def _window(w, grid: Grid, c0: float, c1: float, c2: float):
+    """(the bounding box of h < c0 + c1 min h + c2 max h widened by one element, or None when
+    it is empty or would hold more than _WINDOW_SHARE of the grid; min h) for h in the work
+    arrays w of the grid (norm_cg._box)."""
+    w.box_in[:] = (c0, c1, c2)
+    w.box()
+    h_min, _, i0, i1, j0, j1 = w.box_out.tolist()
+    if i1 < 0:
+        return None, h_min
+    rows = slice(max(int(i0) - 1, 0), min(int(i1) + 2, grid.nx))
+    cols = slice(max(int(j0) - 1, 0), min(int(j1) + 2, grid.ny))
+    if (rows.stop - rows.start) * (cols.stop - cols.start) > _WINDOW_SHARE * grid.size:
+        return None, h_min
+    return (rows, cols), h_min
 
 
 def _solve_on(space, window, h, p, u, force, approach, tol, max_iter):
     """:func:`_iterate` on the window (rows, columns; zero pressure outside it) or, for None,
-    on the whole grid (u: A p or None). Returns (p, A p on the whole grid or None,
-    iterations, δ)."""
+    on the whole grid (u: A p or None). Returns (iterations, δ) and leaves p and u = A p on
+    the whole grid in the grid's work arrays."""
     if window is None:
         return _iterate(space, h, p, u, force, approach, tol, max_iter)
     part = space.part(*space.grid.part(*window).shape)
-    pw, _, it, delta = _iterate(part, h[window], p[window], None, force, approach, tol, max_iter)
-    out = np.zeros_like(p)
-    out[window] = pw
-    return out, None, it, delta
+    it, delta = _iterate(part, h[window], p[window], None, force, approach, tol, max_iter)
+    pw = _operators(part).work.p
+    ops = _operators(space)
+    w = ops.work
+    w.start(h, 0.0, force, space.grid.element_area, approach)
+    w.p[window] = pw
+    ops.matrix.product(w.p_, w.u_)
+    return it, delta
 
 
 def _iterate(space, h, p, u, force, approach, tol, max_iter):
     """The bound-constrained, preconditioned CG of Polonsky & Keer on one operator, from the
-    pressure p and u = A p (None: computed here); returns (p, A p, iterations, δ). Raises
-    SolverError after max_iter iterations.
+    pressure p and u = A p (None: computed here); returns (iterations, δ) and leaves p and
+    A p in the operator's work arrays. Raises SolverError after max_iter iterations.
 
     The steps between the FFT products are :mod:`railti.kernels.norm_cg`'s, on the work
     arrays of the grid's shape: the free set of the next iteration is found in the pass that
@@ -309,7 +325,7 @@ def _iterate(space, h, p, u, force, approach, tol, max_iter):
         w.step()
         outcome = state[norm_cg.OUTCOME]
         if outcome == norm_cg.EXACT:  # already exact on the current contact set
-            return w.p.copy(), w.u.copy(), it, delta
+            return it, delta
         if outcome == norm_cg.VANISHED:
             raise SolverError("NORM: the contact area vanished during the iteration",
                               residual=float("nan"), iterations=it + 1)
@@ -320,19 +336,16 @@ def _iterate(space, h, p, u, force, approach, tol, max_iter):
         total = state[norm_cg.P_SUM]
         change = float(state[norm_cg.CHANGE] / total) if total > 0 else 0.0
         if change < tol:
-            return w.p.copy(), w.u.copy(), it, delta
+            return it, delta
         if outcome != norm_cg.OK:  # FRESH or CUT
             w.classify()
             if state[norm_cg.N_ACTIVE] == 0:
                 raise SolverError("NORM: the contact area vanished during the iteration",
                                   residual=float("nan"), iterations=it + 1)
-    p = w.p.copy()
-    if delta is None:
-        delta = float((w.u + h)[p > 0.0].mean()) if np.any(p > 0.0) else 0.0
-    e = _displacement(space, p) + h - delta
+    residual = _finish(ops, space.grid, max_iter, None).residual
     raise SolverError(f"NORM did not converge in {max_iter} iterations "
                       f"(relative change {change:.2e} > tol {tol:.1e}, "
-                      f"residual {_residual(p, e, delta):.2e})", residual=change, iterations=max_iter)
+                      f"residual {residual:.2e})", residual=change, iterations=max_iter)
 
 
 class _Operators:
@@ -373,20 +386,23 @@ def _displacement(space, p: np.ndarray) -> np.ndarray:
     return w.u.copy()
 
 
-def _residual(p: np.ndarray, e: np.ndarray, delta: float) -> float:
-    contact = p > 0.0
-    worst = max(float(np.abs(e[contact]).max(initial=0.0)), float(np.clip(-e[~contact], 0.0, None).max(initial=0.0)))
-    return worst / abs(delta) if delta != 0.0 else worst
+def _finish(ops, grid: Grid, iterations, normals) -> NormalSolution:
+    """The solution for the pressure p and u = A p in the work arrays of ``ops``: δ the
+    prescribed approach or, for a prescribed force, the mean of u + h over p > 0; the gap
+    e = u + h − δ (0 in contact); the residual of :class:`NormalSolution`
+    (norm_cg._finish, one pass through the work arrays)."""
+    from railti.kernels import norm_cg
 
-
-def _result(grid: Grid, p, e, delta, iterations, residual, normals) -> NormalSolution:
-    dA = grid.element_area
-    contact = p > 0.0
+    w = ops.work
+    w.finish()
+    delta, pmax, total, worst, n = (w.state[k] for k in (norm_cg.DELTA, norm_cg.P_MAX, norm_cg.TOTAL,
+                                                         norm_cg.WORST, norm_cg.N_ACTIVE))
+    pressure = w.p.copy()
     vector = None
     if normals is not None:
-        vector = np.einsum("ij,ijk->k", p, normals) * dA
-    e = np.where(contact, 0.0, e)
-    return NormalSolution(grid=grid, pressure=p, contact=contact, gap=e, approach=delta,
-                          normal_force=float(p.sum() * dA), pmax=float(p.max()),
-                          n_contact=int(contact.sum()), iterations=iterations, residual=residual,
+        vector = np.einsum("ij,ijk->k", pressure, normals) * grid.element_area
+    return NormalSolution(grid=grid, pressure=pressure, contact=pressure > 0.0, gap=w.g.copy(),
+                          approach=float(delta), normal_force=float(total * grid.element_area),
+                          pmax=float(pmax), n_contact=int(n), iterations=iterations,
+                          residual=float(worst / abs(delta) if delta != 0.0 else worst),
                           normal_force_vector=vector)
