@@ -184,7 +184,7 @@ def test_cg_step_cut_to_nonnegative_pressure_and_no_descent():
     w.classify()
     free = w.free_[:, :8] != 0
     w.t[...] = np.where(free, 1e9, 0.0)  # a direction along which p drops on the whole set
-    w.g[...] = np.abs(w.g) + 1e-9  # Σ g t > 0: τ > 0
+    w.pin[...] = np.where(free, np.abs(w.g) + 1e-9, 0.0)  # Σ g t > 0 (g on the free set: pin): τ > 0
     w.r[...] = 1e-24 * w.t  # a small curvature: τ t ~ 1e18 Pa, far past p
     w.state[cg.G_OLD] = 1.0
     u_before, p_before = w.u.copy(), w.p.copy()
@@ -231,7 +231,7 @@ def test_cg_step_with_few_cut_elements_completes_u_elementwise():
         t[i, j] = 1e12
     w.t[...] = t
     w.r[...] = A(t)
-    w.g[...] = np.where(free, 1e-6, 0.0)  # Σ g t > 0: τ > 0, the three elements go negative
+    w.pin[...] = np.where(free, 1e-6, 0.0)  # Σ g t > 0 (g on the free set: pin): τ > 0, the three elements go negative
     w.state[cg.G_OLD] = 1.0
     add_cut = w.add_cut(kernel)
     w.step()

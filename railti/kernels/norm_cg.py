@@ -19,8 +19,9 @@ takes one argument: Taichi's launch costs ≈ 0.9 µs per array argument (1.4 µ
 holds a header (the dimensions, ``par``, ``state``, the cut elements) and then the fields as
 row buffers (nx, my) of :class:`railti.kernels.convolution.EvenToeplitz` (the field in
 [:, :ny]; the loops touch nothing else, so ``p`` and ``t`` stay zero beyond): h the undeformed
-distance [m], p the pressure [Pa], u = A p [m], g = u + h − δ [m], pin = g on the free set, 0
-elsewhere (the preconditioner's input) [m], z its output [Pa], t the search direction [Pa],
+distance [m], p the pressure [Pa], u = A p [m], g = u + h − δ [m] (written by
+:func:`_classify` and, as the gap e, by :func:`_finish`; the CG reads g on the free set from pin),
+pin = g on the free set, 0 elsewhere (the preconditioner's input) [m], z its output [Pa], t the search direction [Pa],
 r = A t [m], free (1.0 or 0.0) the CG's free set (p > 0, or p = 0 and g < 0). Sums over the
 grid run in the order Taichi's fast math gives them (vectorised where a loop stores nothing).
 """
@@ -86,18 +87,17 @@ def _shape(a: ti.template()):
 
 @ti.func
 def _free(a: ti.template(), k, size, delta):
-    """g, free and pin of element k (offset in a field): returns (1 if free, 1 if free
-    changed, g if free)."""
+    """free and pin of element k (offset in a field): returns (1 if free, 1 if free changed,
+    g if free, g)."""
     gk = a[_HEAD + U * size + k] + a[_HEAD + H * size + k] - delta
     f = 0.0
     if a[_HEAD + P * size + k] > 0.0 or gk < 0.0:  # loaded elements and penetrating unloaded ones
         f = 1.0
     changed = f != a[_HEAD + FREE * size + k]
-    a[_HEAD + G * size + k] = gk
     a[_HEAD + FREE * size + k] = f
     v = f * gk
     a[_HEAD + PIN * size + k] = v
-    return f, changed, v
+    return f, changed, v, gk
 
 
 @ti.kernel
@@ -118,9 +118,12 @@ def _classify(a: F64):
         if a[_PAR + FORCE] > 0.0 and n > 0.0:
             delta = s / n
         nf, same, sg = 0.0, 1.0, 0.0
+        og = _HEAD + G * size
         for i in range(nx):
             for j in range(ny):
-                f, changed, v = _free(a, i * my + j, size, delta)
+                k = i * my + j
+                f, changed, v, gk = _free(a, k, size, delta)
+                a[og + k] = gk
                 nf += f
                 sg += v
                 if changed:
@@ -164,7 +167,7 @@ def _step(a: F64):
     ti.loop_config(serialize=True)
     for _ in range(1):  # one serial task: the scalars stay in registers
         nx, ny, my, size = _shape(a)
-        oh, op, ou, og = _HEAD + H * size, _HEAD + P * size, _HEAD + U * size, _HEAD + G * size
+        oh, op, ou, opin = _HEAD + H * size, _HEAD + P * size, _HEAD + U * size, _HEAD + PIN * size
         of, ot, orr = _HEAD + FREE * size, _HEAD + T * size, _HEAD + R * size
         force, n_free = a[_PAR + FORCE], a[_STATE + N_FREE]
         rt, rf, ts, gt = 0.0, 0.0, 0.0, 0.0
@@ -174,7 +177,7 @@ def _step(a: F64):
                 rk, tk = a[orr + k], a[ot + k]
                 rt += rk * tk
                 ts += tk
-                gt += a[og + k] * tk
+                gt += a[opin + k] * tk  # Σ g t over the free set (t = 0 elsewhere)
                 rf += a[of + k] * rk
         denom = rt
         if force > 0.0:  # r = A t − its mean over the free set
@@ -221,7 +224,7 @@ def _step(a: F64):
                         change += ti.abs(q - old)
                         if with_u:
                             a[ou + k] = c * (a[ou + k] - tau * a[orr + k])
-                            f, changed, v = _free(a, k, size, delta)
+                            f, changed, v, gk = _free(a, k, size, delta)
                             nf += f
                             sg += v
                             if changed:

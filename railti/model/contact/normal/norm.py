@@ -102,17 +102,19 @@ def solve_normal(grid: Grid, h, material: ContactMaterial, *, force: float | Non
     if initial is not None:
         p = np.clip(grid.check_field("initial pressure", initial), 0.0, None)
     else:
-        p = _quadratic_start(grid, h, material, force, approach)
+        p = _quadratic_start(grid, h, material, force, approach, space)
         if p is None:
             p, u = _hertzian_start(space, h, force=force, approach=approach)
     # _iterate scales its start to the force again (it must: a window holds only part of p).
     # This first scaling looks redundant but is kept: without it the start differs by one
     # rounding (p·f, f = 1 ± a few ulp), and on small grids the CG then stops an iteration
     # earlier or later — CONTACT's Carter 55 × 1 case moves by 1e-8 of Σp.
-    if force is not None and p.sum() == 0.0:
+    total = p.sum() if force is not None else None
+    if total == 0.0:
         p, u = np.full(grid.shape, force / (grid.size * dA)), None
+        total = p.sum()
     if force is not None:
-        factor = force / (p.sum() * dA)
+        factor = force / (total * dA)
         p *= factor
         if u is not None:
             u *= factor
@@ -162,10 +164,10 @@ _QUADRATIC_FIT_TOL = 1e-2
 _FIT_REACH = 1.2
 
 
-def _quadratic_start(grid: Grid, h: np.ndarray, material: ContactMaterial, force, approach):
+def _quadratic_start(grid: Grid, h: np.ndarray, material: ContactMaterial, force, approach, space=None):
     """Hertz's pressure [Pa] (nx, ny) as the start where h is a quadratic form about its
     minimum (CONTACT starts a Hertzian case from Hertz's solution too, its ``m_sdis``), else
-    None (then :func:`_hertzian_start`).
+    None (then :func:`_hertzian_start`). space: the grid's half-space, if at hand.
 
     The form q = h_0 + A x² + B y² + C x y about the minimum comes from the second
     differences of h at its lowest element (exact for a quadratic h); Hertz's ellipse for A, B
@@ -204,7 +206,7 @@ def _quadratic_start(grid: Grid, h: np.ndarray, material: ContactMaterial, force
     # p and the fit over the grid in one pass (norm_cg._hertz_start), x and y from the minimum
     from railti.kernels import norm_cg
 
-    w = _operators(halfspace(grid, material)).work
+    w = _operators(halfspace(grid, material) if space is None else space).work
     w.h[...] = h
     w.hertz_in[:] = (i, j, dx, dy, sx, sy, A, B, C, q_min, hz.a, hz.b, hz.p0, _FIT_REACH ** 2)
     w.hertz_start()
@@ -297,9 +299,10 @@ def _iterate(space, h, p, u, force, approach, tol, max_iter):
     from railti.kernels import norm_cg
 
     dA = space.grid.element_area
+    total = p.sum() if force is not None else None
     if force is not None:
-        if p.sum() > 0:
-            factor = force / (p.sum() * dA)
+        if total > 0:
+            factor = force / (total * dA)
             p = p * factor
             u = None if u is None else u * factor
         else:
