@@ -292,13 +292,6 @@ def _spectrum_scratch(mx: int, k: int) -> np.ndarray:
     return np.zeros((mx, k), dtype=complex)
 
 
-@lru_cache(maxsize=8)
-def _row_spectra(mx: int, k: int, nx: int) -> np.ndarray:
-    """A complex work array (mx, k) whose rows nx: stay zero (its users write rows :nx only):
-    the row transforms of nx rows zero-padded to mx, shared by the operators of one shape."""
-    return np.zeros((mx, k), dtype=complex)
-
-
 class EvenToeplitz:
     """u = C * p for one (2nx−1, 2ny−1) kernel even in both offsets (C(−di, dj) = C(di, −dj)
     = C(di, dj), as C_nn): its padded spectrum is real (imaginary parts of round-off
@@ -322,8 +315,7 @@ class EvenToeplitz:
         self._spec = _spectrum_scratch(mx, my // 2 + 1)
         self._floats = self._spec.view(np.float64)
         nx = self.shape[0]
-        self._rows = _row_spectra(mx, my // 2 + 1, nx)  # its rows nx: stay zero
-        self._rows_head, self._head = self._rows[:nx], self._spec[:nx]
+        self._head, self._tail = self._spec[:nx], self._spec[nx:]  # rows with data, zero rows
 
     def buffer(self) -> np.ndarray:
         """A zeroed row buffer (nx, my)."""
@@ -337,11 +329,11 @@ class EvenToeplitz:
             np.multiply(self._floats, self._spectrum, out=self._floats)
             pruned_inverse(self._spec, target)
             return
-        # pruned_forward, the product, pruned_inverse on kept views (~1 µs a call less); the
-        # row transforms go to a work array whose zero rows are never written (no refill)
+        # pruned_forward, the product, pruned_inverse on kept views (~1 µs a call less)
         spec = self._spec
-        _pocketfft.r2c(source, (1,), True, 0, self._rows_head, 1)
-        _pocketfft.c2c(self._rows, (0,), True, 0, spec, 1)
+        _pocketfft.r2c(source, (1,), True, 0, self._head, 1)
+        self._tail.fill(0.0)
+        _pocketfft.c2c(spec, (0,), True, 0, spec, 1)
         np.multiply(self._floats, self._spectrum, out=self._floats)
         _pocketfft.c2c(spec, (0,), False, 0, spec, 1)
         _pocketfft.c2r(self._head, (1,), self.fshape[1], False, 0, target, 1)
