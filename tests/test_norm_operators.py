@@ -280,3 +280,83 @@ def test_strang_circulant_keeps_the_central_offsets(shape):
             expected[k, l] = sum(wi * wj * c[di + nx - 1, dj + ny - 1]
                                  for di, wi in central(k, nx) for dj, wj in central(l, ny))
     np.testing.assert_allclose(convolution.strang(c, shape), expected, rtol=1e-15, atol=0)
+
+
+@pytest.mark.parametrize("level", [(0.0, 0.5, 0.5), (3e-6, 0.0, 0.0), (-1.0, 0.0, 0.0)])
+def test_box_is_the_bounding_box_of_h_below_the_level(level):
+    # Oracle: NumPy's min, max and the rows / columns holding h < c0 + c1 min h + c2 max h
+    # (np.flatnonzero of the mask's any over each axis); integers and extrema are exact.
+    from railti.kernels.norm_cg import Workspace
+
+    nx, ny = 17, 11
+    f = _fields(nx, ny, seed=4)
+    h = f["h"] + 1e-6 * np.random.default_rng(4).random((nx, ny))
+    h[3, 7] = -2e-6  # an isolated low element widens the box
+    w = Workspace(nx, ny, 2 * ny + 1)
+    w.h[...] = h
+    w.box_in[:] = level
+    w.box()
+    h_min, h_max, i0, i1, j0, j1 = w.box_out.tolist()
+    assert h_min == h.min() and h_max == h.max()
+    mask = h < level[0] + level[1] * h.min() + level[2] * h.max()
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
+        assert i1 < 0
+    else:
+        assert (i0, i1, j0, j1) == (rows[0], rows[-1], cols[0], cols[-1])
+
+
+@pytest.mark.parametrize("prescribed", ["force", "approach"])
+def test_finish_gives_the_solution_scalars_and_gap(prescribed):
+    # Oracle: the NumPy form of norm.solve_normal's result before it moved into a kernel:
+    # δ = mean(u + h) over p > 0 (force prescribed) or the approach, e = u + h − δ, the gap
+    # e with 0 in contact, the residual max(|e| on p > 0, max(−e, 0) elsewhere), Σ p, max p,
+    # the contact count. Sums in another order: 1e-12 relative; elementwise to round-off.
+    from railti.kernels import norm_cg as cg
+
+    nx, ny = 13, 9
+    force, approach = (2e3, None) if prescribed == "force" else (None, 1.2e-5)
+    w, f = _loaded(nx, ny, force, 1e-8, approach)
+    w.finish()
+    p, u, h = f["p"], f["u"], f["h"]
+    on = p > 0
+    delta = float((u + h)[on].mean()) if force else approach
+    e = u + h - delta
+    worst = max(np.abs(e[on]).max(), np.clip(-e[~on], 0.0, None).max(initial=0.0))
+    st = w.state
+    assert st[cg.DELTA] == pytest.approx(delta, rel=1e-12)
+    assert st[cg.N_ACTIVE] == on.sum() and st[cg.P_MAX] == p.max()
+    assert st[cg.TOTAL] == pytest.approx(p.sum(), rel=1e-12)
+    assert st[cg.WORST] == pytest.approx(worst, rel=1e-9)  # a difference of nearly equal terms
+    atol = 1e-15 * (np.abs(u) + np.abs(h) + abs(delta)).max()  # fast math may add in another order
+    np.testing.assert_allclose(w.g, np.where(on, 0.0, u + h - st[cg.DELTA]), rtol=0, atol=atol)
+    assert np.all(w.g[on] == 0.0)
+
+
+def test_hertz_start_is_hertz_pressure_and_the_fit():
+    # Oracle: the NumPy form of norm._quadratic_start before it moved into a kernel (session
+    # 8): x, y from the minimum, r² = x²/a² + y²/b², q = q_min + A x² + B y² + C x y, the
+    # misfit max |q − h| where r² < reach², p = p0 √(1 − r²). The grid keeps |1 − r²| ≥ 1e-6,
+    # so a few ulp of r² (the kernel may fuse multiply-adds) move p by < 1e-12 p0.
+    from railti.kernels.norm_cg import Workspace
+
+    nx, ny, dx, dy = 15, 12, 1e-4, 1.5e-4
+    i, j, sx, sy = 7, 5, 0.3e-4, -0.2e-4
+    A, B, C, q_min, a, b, p0, reach2 = 1.3, 2.1, 0.05, -1e-7, 6e-4, 5e-4, 1.1e9, 1.44
+    x = (np.arange(nx) - i) * dx - sx
+    y = (np.arange(ny) - j) * dy - sy
+    r2 = (x * x / (a * a))[:, None] + (y * y / (b * b))[None, :]
+    assert np.abs(1.0 - r2).min() > 1e-6
+    q = (q_min + A * x * x)[:, None] + (B * y * y)[None, :] + C * x[:, None] * y[None, :]
+    h = q + 1e-9 * np.random.default_rng(2).standard_normal((nx, ny))
+    near = r2 < reach2
+    p = p0 * np.sqrt(np.clip(1.0 - r2, 0.0, None))
+    w = Workspace(nx, ny, 2 * ny)
+    w.h[...] = h
+    w.hertz_in[:] = (i, j, dx, dy, sx, sy, A, B, C, q_min, a, b, p0, reach2)
+    w.hertz_start()
+    misfit, n_near, loaded, total = w.hertz_out.tolist()
+    np.testing.assert_allclose(w.p, p, rtol=0, atol=1e-12 * p0)
+    assert n_near == near.sum() and loaded == (p > 0).sum()
+    assert total == pytest.approx(p.sum(), rel=1e-12)
+    assert misfit == pytest.approx(np.abs(q - h)[near].max(), rel=1e-6)  # ~1e-9 from ~1e-7 terms
