@@ -213,28 +213,47 @@ def _step(a: F64):
                 elif negative > 0.0:
                     outcome = CUT
                 ps, change, nf, same, sg, m = 0.0, 0.0, 0.0, 1.0, 0.0, 0
-                for i in range(nx):
-                    for j in range(ny):
-                        k = i * my + j
-                        old = a[op + k]
-                        trial = old - tau * a[ot + k]
-                        q = c * ti.max(trial, 0.0)
-                        a[op + k] = q
-                        ps += q
-                        change += ti.abs(q - old)
-                        if with_u:
-                            a[ou + k] = c * (a[ou + k] - tau * a[orr + k])
-                            f, changed, v, gk = _free(a, k, size, delta)
-                            nf += f
-                            sg += v
-                            if changed:
-                                same = 0.0
-                        elif outcome == CUT:  # A (p − τ t), the cut elements listed
-                            a[ou + k] = c * (a[ou + k] - tau * a[orr + k])
-                            if trial < 0.0:
-                                a[_CUT + m] = ti.cast(k, ti.f64)
-                                a[_CUT_P + m] = -c * trial  # p − c (p_old − τ t) there
-                                m += 1
+                if with_u:  # the usual step: p, u and the free set, without branches
+                    of, opin = _HEAD + FREE * size, _HEAD + PIN * size
+                    moved = 0.0
+                    for i in range(nx):
+                        for j in range(ny):
+                            k = i * my + j
+                            old = a[op + k]
+                            q = c * ti.max(old - tau * a[ot + k], 0.0)
+                            uk = c * (a[ou + k] - tau * a[orr + k])
+                            gk = uk + a[oh + k] - delta
+                            f = ti.select(q > 0.0, 1.0, ti.select(gk < 0.0, 1.0, 0.0))  # as _free
+                            change += ti.abs(q - old)
+                            moved += ti.abs(f - a[of + k])
+                            a[op + k] = q
+                            a[ou + k] = uk
+                            a[of + k] = f
+                            a[opin + k] = f * gk
+                    if moved > 0.0:
+                        same = 0.0
+                    for i in range(nx):  # the sums over what was stored (vectorised)
+                        for j in range(ny):
+                            k = i * my + j
+                            ps += a[op + k]
+                            nf += a[of + k]
+                            sg += a[opin + k]
+                else:
+                    for i in range(nx):
+                        for j in range(ny):
+                            k = i * my + j
+                            old = a[op + k]
+                            trial = old - tau * a[ot + k]
+                            q = c * ti.max(trial, 0.0)
+                            a[op + k] = q
+                            ps += q
+                            change += ti.abs(q - old)
+                            if outcome == CUT:  # A (p − τ t), the cut elements listed
+                                a[ou + k] = c * (a[ou + k] - tau * a[orr + k])
+                                if trial < 0.0:
+                                    a[_CUT + m] = ti.cast(k, ti.f64)
+                                    a[_CUT_P + m] = -c * trial  # p − c (p_old − τ t) there
+                                    m += 1
                 a[_STATE + P_SUM], a[_STATE + CHANGE] = ps, change
                 a[_STATE + N_CUT] = ti.cast(m, ti.f64)
                 if with_u:
