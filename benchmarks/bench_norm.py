@@ -272,18 +272,19 @@ def main(argv=None):
     square = [r for r in rows if r["nx"] == r["ny"] and 40 <= r["nx"] <= 512]
     fit = {}
     if len(square) >= 2:
-        keys = ("norm_ms", "norm_cpu_ms", "floor_ms") + (("baseline_norm_ms",) if baseline else ())
+        keys = ("norm_ms", "norm_cpu_ms", "floor_ms", "floor_cpu_ms") + (
+            ("baseline_norm_ms", "baseline_norm_cpu_ms") if baseline else ())
         for mode in modes:
             for key in keys:
                 fit[f"{key[:-3]}_exponent_{mode}"] = slope([r["elements"] for r in square],
                                                            [r[mode][key] for r in square])
     headers = ["grid", "mode", "NORM ms", "NORM CPU ms", "FFT floor ms", "ratio", "ratio CPU",
-               "CONTACT ms (by others)", "CG its", "baseline ms", "baseline its", "speed-up"]
+               "CONTACT ms (by others)", "CG its", "baseline CPU ms", "baseline its", "speed-up CPU"]
     table = [[f"{r['nx']}x{r['ny']}", mode, r[mode]["norm_ms"], r[mode]["norm_cpu_ms"], r[mode]["floor_ms"],
               r[mode]["ratio"], r[mode]["ratio_cpu"],
               "-" if r["contact_ms_by_others"] is None else r["contact_ms_by_others"],
-              r[mode]["iterations"], r[mode].get("baseline_norm_ms", "-"), r[mode].get("baseline_iterations", "-"),
-              r[mode].get("speed_up", "-")] for r in rows for mode in modes]
+              r[mode]["iterations"], r[mode].get("baseline_norm_cpu_ms", "-"), r[mode].get("baseline_iterations", "-"),
+              r[mode].get("speed_up_cpu", "-")] for r in rows for mode in modes]
     print()
     print_table(headers, table)
     print("growth (N = elements, 40² to 512²):", ", ".join(f"{k} = {v:.2f}" for k, v in fit.items()))
@@ -303,18 +304,21 @@ def main(argv=None):
 
 
 def readme_table(rows: list[dict], mode: str, baseline: bool, rev: str) -> str:
-    """The README's table of one mode (markdown): wall-clock medians of one run."""
-    head = ["grid", "CONTACT (by others)", "railti NORM", "FFT floor", "ratio to floor",
-            "ratio to CONTACT", "CG its"] + ([f"NORM at {rev}"] if baseline else []) + ["load"]
+    """The README's table of one mode (markdown): medians of the CPU time of the process (on a
+    machine with more runnable jobs than cores the wall time mostly waits for a core; alone,
+    a one-thread solve's CPU time is its wall time), the wall-clock ratio beside."""
+    head = ["grid", "CONTACT (by others)", "railti NORM (CPU)", "FFT floor (CPU)", "ratio to floor",
+            "ratio to CONTACT", "CG its"] + ([f"NORM at {rev} (CPU)"] if baseline else []) + [
+            "wall: NORM / floor", "load"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         m, contact = r[mode], r["contact_ms_by_others"]
         cells = [f"{r['nx']}×{r['ny']}", "–" if contact is None else f"{contact:g} ms",
-                 f"{m['norm_ms']:.3g} ms", f"{m['floor_ms']:.3g} ms", f"{m['ratio']:.2f}",
-                 "–" if contact is None else f"{m['norm_ms'] / contact:.2f}", str(m["iterations"])]
+                 f"{m['norm_cpu_ms']:.3g} ms", f"{m['floor_cpu_ms']:.3g} ms", f"{m['ratio_cpu']:.2f}",
+                 "–" if contact is None else f"{m['norm_cpu_ms'] / contact:.2f}", str(m["iterations"])]
         if baseline:
-            cells.append(f"{m['baseline_norm_ms']:.3g} ms ({m['baseline_iterations']} its)")
-        cells.append(f"{m['load_average_1min']:.1f}")
+            cells.append(f"{m['baseline_norm_cpu_ms']:.3g} ms ({m['baseline_iterations']} its)")
+        cells += [f"{m['norm_ms']:.3g} / {m['floor_ms']:.3g} ms = {m['ratio']:.2f}", f"{m['load_average_1min']:.1f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -326,7 +330,8 @@ def _line(row, modes):
         parts.append(f"{mode}: NORM {m['norm_ms']:8.2f} ms (min {m['norm_min_ms']:.2f}, CPU "
                      f"{m['norm_cpu_ms']:.2f}), floor {m['floor_ms']:7.2f} ms (CPU {m['floor_cpu_ms']:.2f}), "
                      f"ratio {m['ratio']:.2f} (CPU {m['ratio_cpu']:.2f}), {m['iterations']} it"
-                     + (f"; baseline {m['baseline_norm_ms']:.2f} ms, {m['baseline_iterations']} it, "
+                     + (f"; baseline {m['baseline_norm_ms']:.2f} ms (CPU {m['baseline_norm_cpu_ms']:.2f}), "
+                        f"{m['baseline_iterations']} it, "
                         f"dp {m['baseline_max_pressure_difference_rel']:.1e} pmax, same contact "
                         f"{m['baseline_same_contact']}" if "baseline_norm_ms" in m else "")
                      + f", load {m['load_average_1min']:.1f}")

@@ -330,22 +330,25 @@ def _hertz_start(a: F64):
         A, B, C, q_min = a[_HERTZ + 6], a[_HERTZ + 7], a[_HERTZ + 8], a[_HERTZ + 9]
         sa, sb, p0, reach2 = a[_HERTZ + 10], a[_HERTZ + 11], a[_HERTZ + 12], a[_HERTZ + 13]
         misfit, near, loaded, total = 0.0, 0.0, 0.0, 0.0
+        ia, ib = 1.0 / (sa * sa), 1.0 / (sb * sb)
         for i in range(nx):
             x = (ti.cast(i, ti.f64) - i0) * dx - sx
-            xa = x * x / (sa * sa)
+            xa = x * x * ia
             qx = q_min + A * x * x
             for j in range(ny):
                 k = i * my + j
                 y = (ti.cast(j, ti.f64) - j0) * dy - sy
-                r2 = xa + y * y / (sb * sb)
+                r2 = xa + y * y * ib
                 q = qx + B * y * y + C * x * y
                 close = r2 < reach2
                 misfit = ti.max(misfit, ti.select(close, ti.abs(q - a[oh + k]), 0.0))
                 near += ti.select(close, 1.0, 0.0)
-                pk = p0 * ti.sqrt(ti.max(1.0 - r2, 0.0))
+                pk = 0.0
+                if r2 < 1.0:
+                    pk = p0 * ti.sqrt(1.0 - r2)
+                    loaded += 1.0
+                    total += pk
                 a[op + k] = pk
-                loaded += ti.select(pk > 0.0, 1.0, 0.0)
-                total += pk
         a[_HERTZ_OUT], a[_HERTZ_OUT + 1], a[_HERTZ_OUT + 2], a[_HERTZ_OUT + 3] = misfit, near, loaded, total
 
 
