@@ -316,33 +316,38 @@ def _iterate(space, h, p, u, force, approach, tol, max_iter):
     else:
         w.u[...] = u
     w.classify()
-    if state[norm_cg.N_ACTIVE] == 0:
+    s = state.tolist()  # the scalars as Python floats (NumPy's scalars cost ~0.1 µs an operation)
+    if s[norm_cg.N_ACTIVE] == 0:
         raise SolverError("NORM: the contact area vanished during the iteration",
                           residual=float("nan"), iterations=1)
     change, delta = np.inf, approach
+    precondition, product, direction, step = ops.inverse.solve, ops.matrix.product, w.direction, w.step
+    pin, z, t, r = w.pin, w.z, w.t_, w.r_
     for it in range(1, max(max_iter, 0) + 1):
-        delta = float(state[norm_cg.DELTA])
-        ops.inverse.solve(w.pin, w.z)
-        w.direction()
-        ops.matrix.product(w.t_, w.r_)  # r = A t
-        w.step()
-        outcome = state[norm_cg.OUTCOME]
+        delta = s[norm_cg.DELTA]
+        precondition(pin, z)
+        direction()
+        product(t, r)  # r = A t
+        step()
+        s = state.tolist()
+        outcome = s[norm_cg.OUTCOME]
         if outcome == norm_cg.EXACT:  # already exact on the current contact set
             return it, delta
         if outcome == norm_cg.VANISHED:
             raise SolverError("NORM: the contact area vanished during the iteration",
                               residual=float("nan"), iterations=it + 1)
         if outcome == norm_cg.FRESH:
-            ops.matrix.product(w.p_, w.u_)
+            product(w.p_, w.u_)
         elif outcome == norm_cg.CUT:  # u = A p: the influence of the few cut elements added
             ops.add_cut()
-        total = state[norm_cg.P_SUM]
-        change = float(state[norm_cg.CHANGE] / total) if total > 0 else 0.0
+        total = s[norm_cg.P_SUM]
+        change = s[norm_cg.CHANGE] / total if total > 0 else 0.0
         if change < tol:
             return it, delta
         if outcome != norm_cg.OK:  # FRESH or CUT
             w.classify()
-            if state[norm_cg.N_ACTIVE] == 0:
+            s = state.tolist()
+            if s[norm_cg.N_ACTIVE] == 0:
                 raise SolverError("NORM: the contact area vanished during the iteration",
                                   residual=float("nan"), iterations=it + 1)
     residual = _finish(ops, space.grid, max_iter, None).residual
