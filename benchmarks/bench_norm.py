@@ -292,7 +292,7 @@ def main(argv=None):
     load_end = load_average()
     print(f"load average (1 min): {load_start:.2f} at the start, {load_end:.2f} at the end")
     for mode in modes:
-        print()
+        print(f"\nREADME table, {mode}" + (" (with a busy second process)" if mode == "busy" else "") + ":")
         print(readme_table(rows, mode, baseline is not None, args.baseline))
     out = write_json(args.name, {
         "rows": rows, "fit": fit, "blas": blas, "load_average_at_start": load_start,

@@ -17,8 +17,10 @@ independent of the grid size (8–9 on CONTACT's tractcurv patch from 40² to 51
 iteration: one mat-vec and one preconditioner solve (two FFT pairs, the preconditioner's on
 the unpadded grid), plus a mat-vec when the projection changed
 the pressure at many elements (at a few, their influence is summed directly); the rest of an
-iteration is two launches of serial kernels (:mod:`railti.kernels.norm_cg`), no BLAS (its
-threads stall on a busy machine).
+iteration is two launches of serial kernels (:mod:`railti.kernels.norm_cg`, on one work array
+per grid shape), no BLAS (its threads stall on a busy machine). Hertz's start, the window's
+box and the solution's scalars, gap and residual are kernels on the same work array too: on
+small grids a solve's fixed part was NumPy calls of a few µs each.
 
 The iteration starts from Hertz's solution where h is a quadratic form about its minimum, else
 from a Hertz-shaped pressure on h's level sets scaled by one mat-vec (unless a warm start is
@@ -30,6 +32,7 @@ grid to 1e-3, and the box is checked against the final δ (re-solved on a larger
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass
 
@@ -186,7 +189,7 @@ def _quadratic_start(grid: Grid, h: np.ndarray, material: ContactMaterial, force
     A = (n[2][1] - 2.0 * n[1][1] + n[0][1]) / (2.0 * dx * dx)
     B = (n[1][2] - 2.0 * n[1][1] + n[1][0]) / (2.0 * dy * dy)
     C = (n[2][2] - n[2][0] - n[0][2] + n[0][0]) / (4.0 * dx * dy)
-    if not (A > 0.0 and B > 0.0 and abs(C) <= _QUADRATIC_FIT_TOL * 2.0 * np.sqrt(A * B)):
+    if not (A > 0.0 and B > 0.0 and abs(C) <= _QUADRATIC_FIT_TOL * 2.0 * math.sqrt(A * B)):
         return None
     gx, gy = (n[2][1] - n[0][1]) / (2.0 * dx), (n[1][2] - n[1][0]) / (2.0 * dy)
     det = 4.0 * A * B - C * C
@@ -204,8 +207,6 @@ def _quadratic_start(grid: Grid, h: np.ndarray, material: ContactMaterial, force
     except InputError:
         return None
     # p and the fit over the grid in one pass (norm_cg._hertz_start), x and y from the minimum
-    from railti.kernels import norm_cg
-
     w = _operators(halfspace(grid, material) if space is None else space).work
     w.h[...] = h
     w.hertz_in[:] = (i, j, dx, dy, sx, sy, A, B, C, q_min, hz.a, hz.b, hz.p0, _FIT_REACH ** 2)
