@@ -28,8 +28,7 @@ grids over the number of elements N (time ∝ N^k). The README's table is printe
 
     .venv/bin/python benchmarks/bench_norm.py [--sizes 40 80 160] [--busy] [--no-baseline]
 
-Writes benchmarks/results/bench_norm.json. :func:`before` (NORM and TANG as before session 8,
-switched in place) is kept for benchmarks/bench_exact.py.
+Writes benchmarks/results/bench_norm.json.
 """
 
 from __future__ import annotations
@@ -40,7 +39,6 @@ import statistics
 import subprocess
 import sys
 import time
-import weakref
 from importlib import resources
 
 import numpy as np
@@ -130,33 +128,6 @@ def fft_pair(shape: tuple[int, int]):
         pocketfft.c2c(spec, (0,), False, 0, spec, 1)
         pocketfft.c2r(spec, (1,), my, False, 0, back, 1)
     return pair
-
-
-@contextlib.contextmanager
-def before():
-    """NORM and TANG as before session 8 while the context is open: no Hertz start, the
-    kernels wrapped onto the periodic grid in the preconditioners (NORM's and TANG's); NORM's
-    operators of this context are kept apart from the current ones, TANG's cached operators
-    are dropped on entry and exit."""
-    from railti.kernels import convolution
-    from railti.model.contact.normal import norm
-    from railti.model.contact.tangential import tang
-
-    saved = norm._quadratic_start, convolution.strang, norm._OPERATORS
-    norm._quadratic_start = lambda *args: None
-    convolution.strang = convolution.fold
-    norm._OPERATORS = _BEFORE_OPERATORS
-    tang._tangential_operator.cache_clear()
-    tang._steady_operator.cache_clear()
-    try:
-        yield
-    finally:
-        norm._quadratic_start, convolution.strang, norm._OPERATORS = saved
-        tang._tangential_operator.cache_clear()
-        tang._steady_operator.cache_clear()
-
-
-_BEFORE_OPERATORS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
 class Load:
