@@ -222,8 +222,9 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
           coef: ti.template(), depth: ti.template(), strip_mu: ti.template() = 0):
     """:func:`solve_row` with a wear law evaluated in the march: for ``law`` (compile-time, a
     code of :data:`railti.kernels.wear_laws.LAW`; 0: none, and nothing of it is compiled) each
-    slipping element's depth rate [m/s] goes to ``depth[p, i, j]`` (elements not in slip are
-    not written), the law's coefficients read from ``coef``
+    slipping element's depth rate [m/s] goes to ``depth[(p·nx + i)·ny + j]`` (``depth`` 1-D,
+    the C order of (n, nx, ny); elements not in slip are not written), the law's coefficients
+    read from ``coef``
     (:mod:`railti.kernels.wear_laws`). Returns the patch's volume rate Σ rate·dA [m³/s] and
     its largest depth rate [m/s] (zeros without a law). ``strip_mu`` (compile-time: 0, none):
     an array whose ``strip_mu[p, j]`` is strip j's μ in the traction bound instead of the
@@ -259,6 +260,11 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
     uy1 = dx * phi / L3
     x_offset = params[p, COLUMN.offset] * dx
     inv_a2 = 1.0 / (a * a)
+    # behind a select, else LLVM sinks both divisions into the march (x²/a², dx·φ·x̄/L3 per
+    # element): the divider they took is what the slip branch's square root and division
+    # need (measured: the solve −5 %, the wear law in the march 6–12 points of it less)
+    inv_a2 = ti.select(a > 0.0, inv_a2, 0.0)
+    uy1 = ti.select(L3 > 0.0, uy1, 0.0)
     mu_peak = mu * peak
     slip_x = V / dx * L1
     slip_y = V / dx * L2
@@ -306,6 +312,7 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
         qyB = 0.0
         wornA = 0.0
         wornB = 0.0
+        at = (p * nx + hi) * ny    # depth's index of element (hi, 0), one row less per step
         sA = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])   # Σ tx, Σ ty, Σ x ty, power, n_con, n_adh
         sB = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
         for step in range(hi - lo + 1):
@@ -331,12 +338,15 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
             if ti.static(law):
                 if codeA == 2:
                     rate = wear_laws.depth_rate(law, wc, coef, peak * shA, txA, vxA, vyA, wA)
-                    depth[p, i, jA] = rate
-                    wornA += rate
+                    depth[at + jA] = rate
+                    if ti.static(not wear_laws.from_power(law)):
+                        wornA += rate
                 if codeB == 2:
                     rate = wear_laws.depth_rate(law, wc, coef, peak * shB, txB, vxB, vyB, wB)
-                    depth[p, i, jB] = rate
-                    wornB += rate
+                    depth[at + jB] = rate
+                    if ti.static(not wear_laws.from_power(law)):
+                        wornB += rate
+                at -= ny
         fx += sA[0] + sB[0]
         fy += sA[1] + sB[1]
         mz += (sA[2] - yA * sA[0]) + (sB[2] - yB * sB[0])
@@ -355,6 +365,8 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
     params[p, COLUMN.flx1] = L1
     params[p, COLUMN.flx2] = L2
     params[p, COLUMN.flx3] = L3
+    if ti.static(wear_laws.from_power(law)):
+        worn = wear_laws.volume_from_power(law, wc, power)
     return worn * dA
 
 

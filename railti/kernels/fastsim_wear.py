@@ -27,14 +27,14 @@ def _kernels(law: int):
 
     @ti.kernel
     def serial(buf: ti.types.ndarray(dtype=ti.f64, ndim=2), coef: ti.types.ndarray(dtype=ti.f64, ndim=1),
-               depth: ti.types.ndarray(dtype=ti.f64, ndim=3), worn: ti.types.ndarray(dtype=ti.f64, ndim=1)):
+               depth: ti.types.ndarray(dtype=ti.f64, ndim=1), worn: ti.types.ndarray(dtype=ti.f64, ndim=1)):
         ti.loop_config(serialize=True)
         for p in range(buf.shape[0]):
             worn[p] = march(p, buf, False, buf, law, coef, depth)
 
     @ti.kernel
     def parallel(buf: ti.types.ndarray(dtype=ti.f64, ndim=2), coef: ti.types.ndarray(dtype=ti.f64, ndim=1),
-                 depth: ti.types.ndarray(dtype=ti.f64, ndim=3), worn: ti.types.ndarray(dtype=ti.f64, ndim=1)):
+                 depth: ti.types.ndarray(dtype=ti.f64, ndim=1), worn: ti.types.ndarray(dtype=ti.f64, ndim=1)):
         for p in range(buf.shape[0]):
             worn[p] = march(p, buf, False, buf, law, coef, depth)
 
@@ -54,7 +54,9 @@ class _Launch:
         self.buf, self.coef = buf, np.zeros(n_coef)
         self.depth, self.worn = np.zeros((n, nx, ny)), np.zeros(n)
         one, pool = _KERNELS[law]
-        self.launch = BoundLaunch(one if serial else pool, buf, self.coef, self.depth, self.worn)
+        # the kernels index the depth rates flat (one running index per strip: fewer
+        # instructions per store than three indices)
+        self.launch = BoundLaunch(one if serial else pool, buf, self.coef, self.depth.reshape(-1), self.worn)
 
 
 _LAUNCH: dict = {}   # (law, len(coef), n, nx, ny, serial) -> its _Launch, the newest LAUNCHES kept

@@ -58,6 +58,21 @@ def constants(law: ti.template(), coef: ti.template(), V):
     return c
 
 
+def from_power(law: int) -> bool:
+    """Whether the law's patch volume follows from the patch's frictional power alone
+    (:func:`volume_from_power`; the march then sums no depth rates): ``energy``, whose rate is
+    c·max(q, 0) with every element's q of one sign (that of the rolling speed: the march's
+    slip is (V/dx)·L·(t − p_H), t a shrunk p_H), so that Σ c·max(q, 0) = c·max(Σ q, 0)."""
+    return law == LAW.energy
+
+
+@ti.func
+def volume_from_power(law: ti.template(), c, power):
+    """Σ rate over a patch's elements from their summed power density ``power`` [W/m²] for a
+    law of :func:`from_power`."""
+    return c[0] * ti.max(power, 0.0)
+
+
 @ti.func
 def depth_rate(law: ti.template(), c, coef: ti.template(), pressure, tx, vx, vy, power):
     """Depth rate [m/s] of one element under the law ``law`` (module docstring), ``c`` its
