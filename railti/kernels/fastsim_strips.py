@@ -224,11 +224,28 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
     code of :data:`railti.kernels.wear_laws.LAW`; 0: none, and nothing of it is compiled) each
     slipping element's depth rate [m/s] goes to ``depth[(p·nx + i)·ny + j]`` (``depth`` 1-D,
     the C order of (n, nx, ny); elements not in slip are not written), the law's coefficients
-    read from ``coef``
-    (:mod:`railti.kernels.wear_laws`). Returns the patch's volume rate Σ rate·dA [m³/s] and
-    its largest depth rate [m/s] (zeros without a law). ``strip_mu`` (compile-time: 0, none):
-    an array whose ``strip_mu[p, j]`` is strip j's μ in the traction bound instead of the
-    row's μ (which then only blends the flexibilities)."""
+    read from ``coef`` (:mod:`railti.kernels.wear_laws`). Returns the patch's volume rate
+    Σ rate·dA [m³/s] (0 without a law). ``strip_mu`` (compile-time: 0, none): an array whose
+    ``strip_mu[p, j]`` is strip j's μ in the traction bound instead of the row's μ (which then
+    only blends the flexibilities)."""
+    worn = 0.0
+    if ti.static(law):
+        # with a law, the march compiled once per pressure shape: else LLVM computes the
+        # elliptic shape's square root on every element and selects, and the divider it
+        # takes is what the law's own square root needs (Archard: −7 points of the solve)
+        if params[p, COLUMN.bound] > 0.5:
+            worn = _march(p, params, store, grid, law, coef, depth, strip_mu, 1.0)
+        else:
+            worn = _march(p, params, store, grid, law, coef, depth, strip_mu, 0.0)
+    else:
+        worn = _march(p, params, store, grid, law, coef, depth, strip_mu, params[p, COLUMN.bound])
+    return worn
+
+
+@ti.func
+def _march(p, params: ti.template(), store: ti.template(), grid: ti.template(), law: ti.template(),
+           coef: ti.template(), depth: ti.template(), strip_mu: ti.template(), elliptic):
+    """:func:`march` with the pressure shape ``elliptic`` (the column ``bound``)."""
     nx = ti.cast(params[p, COLUMN.nx], ti.i32)
     ny = ti.cast(params[p, COLUMN.ny], ti.i32)
     a = params[p, COLUMN.a]
@@ -243,7 +260,6 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
     V = params[p, COLUMN.V]
     sx = params[p, COLUMN.sx]
     sy = params[p, COLUMN.sy]
-    elliptic = params[p, COLUMN.bound]
     if params[p, COLUMN.blend] > 0.5:
         L1, L2, L3 = _blend(L1, L2, L3, a, b, params[p, COLUMN.N], mu, xi, eta, phi)
     dx = 2.0 * sx * a / nx

@@ -25,7 +25,8 @@ def fastsim_wear(rows: np.ndarray, nx: int, ny: int, law: WearLaw) -> tuple[np.n
     (:func:`railti.model.contact.tangential.fastsim.patch_rows`) on nx × ny grids and the wear
     of ``law``: ``(totals, wear)``, totals (n, 7) as :func:`railti.kernels.fastsim_strips.fastsim`
     returns them, wear with depth_rate (n, nx, ny) [m/s], volume_rate (n,) [m³/s] and
-    max_depth_rate (n,) [m/s]. A non-finite wear volume is a SolverError."""
+    max_depth_rate (n,) [m/s] (the volumes summed by the kernel in its march; the arrays the
+    caller's). A non-finite wear volume is a SolverError."""
     form = _march_form(law)
     if form is None:
         from railti.kernels.fastsim_strips import fastsim
@@ -33,15 +34,25 @@ def fastsim_wear(rows: np.ndarray, nx: int, ny: int, law: WearLaw) -> tuple[np.n
 
         totals, grids = fastsim(rows, nx, ny, store_tractions=True)
         return totals, law.evaluate(from_fastsim(rows, totals, grids, nx, ny))
-    from railti.kernels.fastsim_wear import fastsim_wear as kernel
-
-    totals, rate, worn = kernel(rows, nx, ny, *form)
+    totals, rate, worn = _kernel()(rows, nx, ny, *form)
     volume = worn.copy()
     if not math.isfinite(volume.sum()):
         raise SolverError(f"wear law {law.name!r}: the wear volume is not finite (NaN or inf in FASTSIM's march)")
     rate = rate.copy()
-    peak = rate.reshape(rate.shape[0], -1).max(axis=1) if rate.size else np.zeros(rate.shape[0])
-    return totals, PatchWear(law.name, rate, volume, peak)
+    return totals, PatchWear(law.name, rate, volume, rate.max(axis=(1, 2)) if rate.size else np.zeros(len(rate)))
+
+
+_KERNEL = []
+
+
+def _kernel():
+    """:func:`railti.kernels.fastsim_wear.fastsim_wear`, imported at the first call (not with
+    this module: it imports Taichi; an import statement per call costs microseconds)."""
+    if not _KERNEL:
+        from railti.kernels.fastsim_wear import fastsim_wear
+
+        _KERNEL.append(fastsim_wear)
+    return _KERNEL[0]
 
 
 def _march_form(law: WearLaw):
