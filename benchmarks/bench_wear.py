@@ -12,13 +12,19 @@ well as wall time, and the load average is written with the results.
 * FASTSIM: a run-sized batch of 16 patches of 20² (Hertzian ellipses, mixed creepages). The
   solve alone is the run's totals-only batch path (``run_packed``, its packed buffer and bound
   launch). Each round calls every variant once, in a new random order: the solve, its bound
-  launch alone, and per law the kernel call with the law in the march
-  (``kernels/fastsim_wear``), its bound launch alone and the model's wrapper
+  launch alone, the same totals-only march compiled once per pressure shape as the wear
+  kernels compile theirs (benchmarks/_split_solve.py), and per law the kernel call with the
+  law in the march (``kernels/fastsim_wear``), its bound launch alone (against the solve's
+  launch, and against the per-shape one: the law's own cost) and the model's wrapper
   (``model/wear/fastsim_march.fastsim_wear``: + copies, peak per patch, PatchWear). Medians of
   wall and thread CPU time, and per variant the paired ratio to its baseline in the same round
   (launch to launch, call to call): median, quartiles and the range of the median over blocks
-  of rounds. Then the old path apart (the grid kernel's seven stored channels, then the NumPy
-  law) and the deposit of all 16 patches.
+  of rounds. Then apart the solve that produces the per-element fields (the grid kernel's seven
+  stored channels) and, against it, the law's NumPy form on those fields; and the deposit of
+  all 16 patches.
+* command: ``railti contact``'s and ``railti wheelset``'s path, one Hertzian patch of 40²
+  solved by the FASTSIM theory with its fields, then the law's NumPy form on them, against the
+  solve alone.
 * the run: the default scenario (8 wheels, Hertz + FASTSIM 20², flexible track), a stretch
   of steps after a warm-up, without wear and with the wear recorder (model/run/wear.py: FASTSIM
   again with the law in its march, the deposit on 2 rail maps and 8 wheel maps) sampling every
@@ -33,10 +39,10 @@ Targets (issue 17): wear ≤ 10 % of the solve, the wear maps ≤ 10 % of the ru
 benchmarks/results/bench_wear.json.
 
     .venv/bin/python benchmarks/bench_wear.py [--tang-grid 64] [--patches 16] [--fastsim-grid 20]
-                                              [--fastsim-rounds 3000] [--blocks 5]
+                                              [--fastsim-rounds 3000] [--blocks 5] [--command-grid 40]
                                               [--run-steps 1000] [--rounds 3] [--exact-steps 0]
                                               [--accuracy-steps 5000]
-                                              [--skip tang fastsim run accuracy]
+                                              [--skip tang fastsim command run accuracy]
 """
 
 from __future__ import annotations
@@ -111,8 +117,8 @@ def _interleaved(fns: dict, rounds: int, blocks: int, baseline=None, seed: int =
     calling thread, so it is the kernel's CPU time, without the time other processes held the
     core; under load it still includes the slowdown of sharing a core's caches and pipeline
     with the other hyperthread). Returns per key: median wall and CPU [s], their quartiles, and
-    per key except the baselines the ratio to its baseline in the same round (``baseline[key]``,
-    default "solve"; the paired ratio: median, quartiles, and the range of its median over
+    per key except the baselines (those with a baseline of their own included) the ratio to its
+    baseline in the same round (``baseline[key]``, default "solve"; the paired ratio: median, quartiles, and the range of its median over
     ``blocks`` consecutive blocks of rounds — the spread a shorter run would have shown)."""
     baseline = baseline or {}
     for fn in fns.values():
@@ -135,7 +141,7 @@ def _interleaved(fns: dict, rounds: int, blocks: int, baseline=None, seed: int =
                "wall_q75_s": float(np.percentile(wall[k], 75)), "cpu_s": float(np.median(cpu[k])),
                "cpu_q25_s": float(np.percentile(cpu[k], 25)), "cpu_q75_s": float(np.percentile(cpu[k], 75))}
         base = baseline.get(k, "solve")
-        if k != base and k not in baseline.values():
+        if k != base and (k in baseline or k not in baseline.values()):
             row["baseline"] = base
             for kind, t in (("wall", wall), ("cpu", cpu)):
                 ratio = t[k] / t[base] - 1.0
@@ -146,6 +152,47 @@ def _interleaved(fns: dict, rounds: int, blocks: int, baseline=None, seed: int =
                 row[f"{kind}_over_solve_blocks"] = [float(min(per_block)), float(max(per_block))]
         out[k] = row
     return out
+
+
+def _split_solve_launch(buf: np.ndarray, serial: bool):
+    """A bound launch of the totals-only FASTSIM compiled as the wear kernels compile their
+    march (once per pressure shape, :func:`railti.kernels.fastsim_strips.march`), on a copy
+    ``buf`` of the solve's packed buffer: the baseline that leaves the law's own cost (the
+    project's solve does not split; benchmarks/_split_solve.py)."""
+    from railti.kernels import BoundLaunch
+
+    from _split_solve import split_parallel, split_serial
+
+    launch = BoundLaunch(split_serial if serial else split_parallel, buf)
+    launch()
+    return launch
+
+
+def command_case(n: int, rounds: int, blocks: int) -> dict:
+    """``railti contact``'s and ``railti wheelset``'s path: the FASTSIM theory on one Hertzian
+    patch with its per-element fields (``theory("fastsim", grid=(n, n))``, as
+    model/wear/wheelset.patch_result calls it), then the law's NumPy form on those fields
+    (``law.evaluate(from_result(...))``, as commands/contact.py and model/wear/wheelset.py
+    call it; the fields of a new result are built at their first read, included). Per law the
+    solve followed by the wear against the solve alone in the same round."""
+    from railti.model.contact.problem import ContactProblem, Ellipse, Kinematics
+    from railti.model.contact.tangential import theory
+    from railti.model.wear.fields import from_result
+
+    hz = hertz.solve_force(CURVATURE, CURVATURE, FORCE, MATERIAL)
+    method = theory("fastsim", grid=(n, n))
+    problem = ContactProblem(Ellipse(hz.a, hz.b, FORCE), MATERIAL, MU,
+                             Kinematics(creepage=(2e-3, 1e-3, 0.2), speed=SPEED))
+
+    def solve():
+        return method.solve(problem)
+
+    res = solve()
+    fns = {"solve": solve}
+    fns.update({f"wear_{law.name}": (lambda law=law: law.evaluate(from_result(solve(), SPEED))) for law in LAWS})
+    return {"case": f"one patch {n}², fields + NumPy law", "elements": n * n,
+            "n_contact": int(np.sum(res.state > 0)), "n_slip": int(np.sum(res.state == 2)),
+            "timings": _interleaved(fns, rounds, blocks)}
 
 
 def fastsim_case(n_patches: int, n: int, rounds: int, blocks: int) -> dict:
@@ -170,26 +217,37 @@ def fastsim_case(n_patches: int, n: int, rounds: int, blocks: int) -> dict:
 
     solve()
     serial = n_patches * n * n < strips.SERIAL_ELEMENTS
-    fns = {"solve": solve, "solve_launch": strips._LAUNCHERS[(id(buf), serial)]}
+    split = _split_solve_launch(buf.copy(), serial)
+    fns = {"solve": solve, "solve_launch": strips._LAUNCHERS[(id(buf), serial)], "split_launch": split}
+    baseline = {"split_launch": "solve_launch"}
     for law in LAWS:
         form = law.march_form()
         fastsim_wear_kernel(rows, n, n, *form)
         fns[f"kernel_{law.name}"] = (lambda form=form: fastsim_wear_kernel(rows, n, n, *form))
-        fns[f"launch_{law.name}"] = wear_kernels._LAUNCH[(form[0], len(form[1]), n_patches, n, n, serial)].launch
+        launch = wear_kernels._LAUNCH[(form[0], len(form[1]), n_patches, n, n, serial)].launch
+        fns[f"launch_{law.name}"] = fns[f"same_{law.name}"] = launch
+        baseline[f"launch_{law.name}"], baseline[f"same_{law.name}"] = "solve_launch", "split_launch"
         fns[f"march_{law.name}"] = (lambda law=law: fastsim_wear(rows, n, n, law))
-    t = _interleaved(fns, rounds, blocks, {k: "solve_launch" for k in fns if k.startswith("launch_")})
+    t = _interleaved(fns, rounds, blocks, baseline)
     totals, _grids = fastsim_kernel(rows, n, n, store_tractions=True)
     out = {"case": f"FASTSIM {n_patches} × {n}²", "elements": n_patches * n * n, "rounds": rounds,
            "blocks": blocks, "serial": serial, "n_contact": int(np.sum(totals[:, 4])),
            "n_slip": int(np.sum(totals[:, 4] - totals[:, 5])), "timings": t}
 
-    def grid_then_law(law):
-        totals, grids = fastsim_kernel(rows, n, n, store_tractions=True)
+    def fields():
+        return fastsim_kernel(rows, n, n, store_tractions=True)
+
+    def fields_then_law(law):
+        totals, grids = fields()
         return law.evaluate(from_fastsim(rows, totals, grids, n, n))
 
-    # the old path apart (its 7 × 51 kB of grids would leave the caches cold for the others)
-    old = _interleaved({"solve": solve, "grid": lambda: grid_then_law(LAWS[0])}, max(rounds // 10, 10), blocks)
-    out["grid_then_archard"] = old["grid"]
+    # the fields-producing solve and the NumPy law on its fields apart (their 7 × 51 kB of
+    # grids would leave the caches cold for the others)
+    with_fields = {"solve": solve, "fields": fields}
+    with_fields.update({f"fields_{law.name}": (lambda law=law: fields_then_law(law)) for law in LAWS})
+    old = _interleaved(with_fields, max(rounds // 5, 10), blocks, {f"fields_{law.name}": "fields" for law in LAWS})
+    out["fields"] = old
+    out["grid_then_archard"] = old["fields_archard"]
     wear = fastsim_wear(rows, n, n, LAWS[0])[1]
     dx, dy = 2 * a / n, 2 * b / n
     patch_grids = [Grid(-a[k], -b[k], dx[k], dy[k], n, n) for k in range(n_patches)]
@@ -288,6 +346,19 @@ def accuracy_case(steps: int, everies=(1, 2, 5, 10, 20)) -> list[dict]:
     return rows
 
 
+def _timing_row(label: str, r: dict) -> list:
+    """A table row of one :func:`_interleaved` variant: label, wall and CPU µs, and its paired
+    ratio to its baseline in wall and CPU time (median [quartiles] (range over the blocks))."""
+    def ratio(kind):
+        if "baseline" not in r:
+            return ""
+        return (f"{r[kind + '_over_solve']:+.1%} [{r[kind + '_over_solve_q25']:+.0%}, "
+                f"{r[kind + '_over_solve_q75']:+.0%}] ({r[kind + '_over_solve_blocks'][0]:+.1%} … "
+                f"{r[kind + '_over_solve_blocks'][1]:+.1%})")
+
+    return [label, r["wall_s"] * 1e6, r["cpu_s"] * 1e6, ratio("wall"), ratio("cpu")]
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tang-grid", type=int, default=64)
@@ -301,7 +372,8 @@ def main(argv=None):
     parser.add_argument("--rounds", type=int, default=3, help="alternated rounds of the run case")
     parser.add_argument("--accuracy-steps", type=int, default=5000,
                         help="steps of the sampling-accuracy run (0: none)")
-    parser.add_argument("--skip", nargs="*", default=(), choices=("tang", "fastsim", "run", "accuracy"))
+    parser.add_argument("--command-grid", type=int, default=40, help="the one patch of the command case: n × n")
+    parser.add_argument("--skip", nargs="*", default=(), choices=("tang", "fastsim", "command", "run", "accuracy"))
     parser.add_argument("--name", default="bench_wear", help="results/<name>.json")
     args = parser.parse_args(argv)
     load = {"start": os.getloadavg()}
@@ -326,21 +398,25 @@ def main(argv=None):
               f"{fs['blocks']} blocks); load at start {load['start'][0]:.1f}")
         table = []
         for key, label in [("solve", "solve: run_packed (the run's call)"),
-                           ("solve_launch", "solve: its bound launch alone")] + [
+                           ("solve_launch", "solve: its bound launch alone"),
+                           ("split_launch", "solve compiled per pressure shape (vs the solve's launch)")] + [
                 (f"{kind}_{law.name}", f"{law.name}: {text}") for law in LAWS for kind, text in (
                     ("kernel", "kernels/fastsim_wear call"), ("launch", "its bound launch (vs the solve's)"),
+                    ("same", "its bound launch (vs the per-shape solve's)"),
                     ("march", "model/wear/fastsim_march"))]:
-            r = t[key]
-            ratio = lambda kind: "" if "baseline" not in r else (
-                f"{r[kind + '_over_solve']:+.1%} [{r[kind + '_over_solve_q25']:+.0%}, "
-                f"{r[kind + '_over_solve_q75']:+.0%}] ({r[kind + '_over_solve_blocks'][0]:+.1%} … "
-                f"{r[kind + '_over_solve_blocks'][1]:+.1%})")
-            table.append([label, r["wall_s"] * us, r["cpu_s"] * us, ratio("wall"), ratio("cpu")])
-        old = fs["grid_then_archard"]
-        table.append(["archard: grid kernel + NumPy law (before)", old["wall_s"] * us, old["cpu_s"] * us,
-                      f"{old['wall_over_solve']:+.0%}", f"{old['cpu_over_solve']:+.0%}"])
+            table.append(_timing_row(label, t[key]))
+        f = fs["fields"]
+        table.append(_timing_row("solve with the fields (fastsim(store_tractions=True))", f["fields"]))
+        table += [_timing_row(f"{law.name}: fields + NumPy law (vs the fields' solve)", f[f"fields_{law.name}"])
+                  for law in LAWS]
         print_table(["variant", "wall µs", "CPU µs", "wall over the solve", "CPU over the solve"], table)
         print(f"deposit of the {args.patches} patches on a rail and a wheel map: {fs['deposit_rail_wheel_s'] * us:.0f} µs")
+    if "command" not in args.skip:
+        cmd = result["command"] = command_case(args.command_grid, max(args.fastsim_rounds // 5, 10), args.blocks)
+        print(f"\n{cmd['case']} ({cmd['n_contact']} elements in contact, {cmd['n_slip']} slipping): "
+              f"railti contact's and wheelset's path; the solve followed by the wear against the solve")
+        print_table(["variant", "wall µs", "CPU µs", "wall over the solve", "CPU over the solve"],
+                    [_timing_row(k, r) for k, r in cmd["timings"].items()])
     if "run" not in args.skip:
         run = result["run"] = run_case(args.run_steps, args.rounds)
         if args.exact_steps:
