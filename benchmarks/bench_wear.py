@@ -13,15 +13,16 @@ well as wall time, and the load average is written with the results.
   solve alone is the run's totals-only batch path (``run_packed``, its packed buffer and bound
   launch). Each round calls every variant once, in a new random order: the solve, its bound
   launch alone, the same totals-only march compiled once per pressure shape as the wear
-  kernels compile theirs (benchmarks/_split_solve.py), and per law the kernel call with the
+  kernels compile theirs (benchmarks/_wear_baselines.py), and per law the kernel call with the
   law in the march (``kernels/fastsim_wear``), its bound launch alone (against the solve's
   launch, and against the per-shape one: the law's own cost) and the model's wrapper
   (``model/wear/fastsim_march.fastsim_wear``: + copies, peak per patch, PatchWear). Medians of
   wall and thread CPU time, and per variant the paired ratio to its baseline in the same round
   (launch to launch, call to call): median, quartiles and the range of the median over blocks
   of rounds. Then apart the solve that produces the per-element fields (the grid kernel's seven
-  stored channels) and, against it, the law's NumPy form on those fields; and the deposit of
-  all 16 patches.
+  stored channels) and, against it, the law's NumPy form on those fields (what a caller with
+  the fields does) and the law in that solve's own march (launch against launch;
+  benchmarks/_wear_baselines.py); and the deposit of all 16 patches.
 * command: ``railti contact``'s and ``railti wheelset``'s path, one Hertzian patch of 40²
   solved by the FASTSIM theory with its fields, then the law's NumPy form on them, against the
   solve alone.
@@ -158,13 +159,46 @@ def _split_solve_launch(buf: np.ndarray, serial: bool):
     """A bound launch of the totals-only FASTSIM compiled as the wear kernels compile their
     march (once per pressure shape, :func:`railti.kernels.fastsim_strips.march`), on a copy
     ``buf`` of the solve's packed buffer: the baseline that leaves the law's own cost (the
-    project's solve does not split; benchmarks/_split_solve.py)."""
+    project's solve does not split; benchmarks/_wear_baselines.py)."""
     from railti.kernels import BoundLaunch
 
-    from _split_solve import split_parallel, split_serial
+    from _wear_baselines import split_parallel, split_serial
 
     launch = BoundLaunch(split_serial if serial else split_parallel, buf)
     launch()
+    return launch
+
+
+def _fields_launch(buf: np.ndarray, nx: int, ny: int, serial: bool):
+    """A bound launch of the fields-producing FASTSIM kernel (the grid kernel behind
+    ``fastsim(store_tractions=True)``) on a copy ``buf`` of the solve's packed buffer and a
+    grid of its own: the baseline of :func:`_fields_law_launch`."""
+    from railti.kernels import BoundLaunch
+    from railti.kernels import fastsim_strips as strips
+
+    grid = np.zeros((len(strips.GRID), buf.shape[0], nx, ny))
+    launch = BoundLaunch(strips._fastsim_grid_serial if serial else strips._fastsim_grid_parallel, buf, grid)
+    launch()
+    return launch
+
+
+def _fields_law_launch(buf: np.ndarray, nx: int, ny: int, law, rows: np.ndarray):
+    """A bound launch of the fields-producing FASTSIM with ``law`` in its march
+    (benchmarks/_wear_baselines.py) on a copy ``buf`` of the solve's packed buffer; its depth
+    rates checked against the wear kernel's (kernels/fastsim_wear) to 1e-12."""
+    from railti.kernels import BoundLaunch
+    from railti.kernels import fastsim_strips as strips
+
+    from _wear_baselines import FIELDS_WITH_LAW
+
+    code, coef = law.march_form()
+    n = buf.shape[0]
+    grid, depth, worn = np.zeros((len(strips.GRID), n, nx, ny)), np.zeros(n * nx * ny), np.zeros(n)
+    launch = BoundLaunch(FIELDS_WITH_LAW[code], buf, grid, np.array(coef, dtype=float), depth, worn)
+    launch()
+    _totals, want, want_worn = fastsim_wear_kernel(rows, nx, ny, code, coef)
+    assert np.allclose(depth.reshape(want.shape), want, rtol=1e-12, atol=0)
+    assert np.allclose(worn, want_worn, rtol=1e-12, atol=0)
     return launch
 
 
@@ -241,11 +275,15 @@ def fastsim_case(n_patches: int, n: int, rounds: int, blocks: int) -> dict:
         totals, grids = fields()
         return law.evaluate(from_fastsim(rows, totals, grids, n, n))
 
-    # the fields-producing solve and the NumPy law on its fields apart (their 7 × 51 kB of
-    # grids would leave the caches cold for the others)
-    with_fields = {"solve": solve, "fields": fields}
-    with_fields.update({f"fields_{law.name}": (lambda law=law: fields_then_law(law)) for law in LAWS})
-    old = _interleaved(with_fields, max(rounds // 5, 10), blocks, {f"fields_{law.name}": "fields" for law in LAWS})
+    # the fields-producing solve, the NumPy law on its fields, and the law in that solve's
+    # march, apart (their 7 × 51 kB of grids would leave the caches cold for the others)
+    with_fields = {"solve": solve, "fields": fields, "fields_launch": _fields_launch(buf.copy(), n, n, serial)}
+    base = {f"fields_{law.name}": "fields" for law in LAWS}
+    for law in LAWS:
+        with_fields[f"fields_{law.name}"] = (lambda law=law: fields_then_law(law))
+        with_fields[f"fieldslaw_{law.name}"] = _fields_law_launch(buf.copy(), n, n, law, rows)
+        base[f"fieldslaw_{law.name}"] = "fields_launch"
+    old = _interleaved(with_fields, max(rounds // 5, 10), blocks, base)
     out["fields"] = old
     out["grid_then_archard"] = old["fields_archard"]
     wear = fastsim_wear(rows, n, n, LAWS[0])[1]
@@ -407,8 +445,10 @@ def main(argv=None):
             table.append(_timing_row(label, t[key]))
         f = fs["fields"]
         table.append(_timing_row("solve with the fields (fastsim(store_tractions=True))", f["fields"]))
-        table += [_timing_row(f"{law.name}: fields + NumPy law (vs the fields' solve)", f[f"fields_{law.name}"])
-                  for law in LAWS]
+        table.append(_timing_row("solve with the fields: its bound launch alone", f["fields_launch"]))
+        for law in LAWS:
+            table.append(_timing_row(f"{law.name}: fields + NumPy law (vs the fields' solve)", f[f"fields_{law.name}"]))
+            table.append(_timing_row(f"{law.name}: in the fields' march (vs its launch)", f[f"fieldslaw_{law.name}"]))
         print_table(["variant", "wall µs", "CPU µs", "wall over the solve", "CPU over the solve"], table)
         print(f"deposit of the {args.patches} patches on a rail and a wheel map: {fs['deposit_rail_wheel_s'] * us:.0f} µs")
     if "command" not in args.skip:
