@@ -80,13 +80,15 @@ LAWS = {"usfd": USFD(), "energy": FrictionalPower(1e-10),
         "archard map (p/H)": Archard(HARDNESS, coefficient_map=_map("hardness"))}
 
 
+@pytest.mark.parametrize("bound", ["parabolic", "elliptic"])
 @pytest.mark.parametrize("name", list(LAWS))
-def test_in_march_law_equals_the_law_on_the_stored_fields(name):
-    # Each law with a march form: its NumPy form (model/wear) on the stored fields of the same
-    # solution is the reference. For the maps the test first checks that the elements do
-    # fall in several bands (else the look-up would not be tested).
+def test_in_march_law_equals_the_law_on_the_stored_fields(name, bound):
+    # Each law with a march form, for each pressure shape (the march with a law is compiled
+    # once per shape): its NumPy form (model/wear) on the stored fields of the same solution is
+    # the reference. For the maps the test first checks that the elements do fall in several
+    # bands (else the look-up would not be tested).
     law = LAWS[name]
-    rows = _rows(1.0)
+    rows = _rows(1.0, bound)
     _totals, grids, fields = _stored(rows)
     reference = law.evaluate(fields)
     _t, wear = fastsim_wear(rows, NX, NY, law)
