@@ -3,11 +3,14 @@ and, per element, the depth rate [m/s] of a wear law (:mod:`railti.kernels.wear_
 computed where the march computes the element's slip, in one launch for a batch.
 
 Nothing else per element is stored: the run's wear needs the depth rate only, and seven
-stores per element (the grid kernels) cost as much as the march itself. The march is that
-of the totals-only kernels (:func:`railti.kernels.fastsim_strips.march`), so the totals are
-theirs (to rounding: a different compiled kernel). Its cost over the totals-only march, on
-the run-sized batch of benchmarks/bench_wear.py: the law's arithmetic per slipping element
-(a square root for Archard's |s|, the regimes for USFD), one store and one sum.
+stores per element (the grid kernels) cost 2.5 times the march itself. The march is that of
+the totals-only kernels (:func:`railti.kernels.fastsim_strips.march`, compiled once per
+pressure shape when it has a law), so the totals are theirs (to rounding: a different
+compiled kernel). Its cost over the totals-only march, on the run-sized batch of
+benchmarks/bench_wear.py: per slipping element the law's arithmetic (a square root for
+Archard's |s|, the regimes for USFD), one store through a running flat index and one sum
+(none for energy, whose volume is the patch power's); Archard +11 %, USFD +3 %, energy ±0 of
+the launch (README, the wear speed section).
 """
 
 import numpy as np  # no "from __future__ import annotations": Taichi reads the annotations
