@@ -278,7 +278,7 @@ def _march(p, params: ti.template(), store: ti.template(), grid: ti.template(), 
     inv_a2 = 1.0 / (a * a)
     # behind a select, else LLVM sinks both divisions into the march (x²/a², dx·φ·x̄/L3 per
     # element): the divider they took is what the slip branch's square root and division
-    # need (measured: the solve −5 %, the wear law in the march 6–12 points of it less)
+    # need (measured: the solve −6 … −9 %, the wear law in the march 6–12 points of it less)
     inv_a2 = ti.select(a > 0.0, inv_a2, 0.0)
     uy1 = ti.select(L3 > 0.0, uy1, 0.0)
     mu_peak = mu * peak
