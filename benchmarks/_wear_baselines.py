@@ -24,18 +24,18 @@ def split_serial(buf: ti.types.ndarray(dtype=ti.f64, ndim=2)):
     ti.loop_config(serialize=True)
     for p in range(buf.shape[0]):
         if buf[p, COLUMN.bound] > 0.5:
-            _march(p, buf, False, buf, 0, buf, buf, 1.0)
+            _march(p, buf, False, buf, 0, buf, buf, 0, 1.0)
         else:
-            _march(p, buf, False, buf, 0, buf, buf, 0.0)
+            _march(p, buf, False, buf, 0, buf, buf, 0, 0.0)
 
 
 @ti.kernel
 def split_parallel(buf: ti.types.ndarray(dtype=ti.f64, ndim=2)):
     for p in range(buf.shape[0]):
         if buf[p, COLUMN.bound] > 0.5:
-            _march(p, buf, False, buf, 0, buf, buf, 1.0)
+            _march(p, buf, False, buf, 0, buf, buf, 0, 1.0)
         else:
-            _march(p, buf, False, buf, 0, buf, buf, 0.0)
+            _march(p, buf, False, buf, 0, buf, buf, 0, 0.0)
 
 
 def _fields_kernel(law: int):
