@@ -222,12 +222,30 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
           coef: ti.template(), depth: ti.template(), strip_mu: ti.template() = 0):
     """:func:`solve_row` with a wear law evaluated in the march: for ``law`` (compile-time, a
     code of :data:`railti.kernels.wear_laws.LAW`; 0: none, and nothing of it is compiled) each
-    slipping element's depth rate [m/s] goes to ``depth[p, i, j]`` (elements not in slip are
-    not written), the law's coefficients read from ``coef``
-    (:mod:`railti.kernels.wear_laws`). Returns the patch's volume rate Σ rate·dA [m³/s] and
-    its largest depth rate [m/s] (zeros without a law). ``strip_mu`` (compile-time: 0, none):
-    an array whose ``strip_mu[p, j]`` is strip j's μ in the traction bound instead of the
-    row's μ (which then only blends the flexibilities)."""
+    slipping element's depth rate [m/s] goes to ``depth[(p·nx + i)·ny + j]`` (``depth`` 1-D,
+    the C order of (n, nx, ny); elements not in slip are not written), the law's coefficients
+    read from ``coef`` (:mod:`railti.kernels.wear_laws`). Returns the patch's volume rate
+    Σ rate·dA [m³/s] (0 without a law). ``strip_mu`` (compile-time: 0, none): an array whose
+    ``strip_mu[p, j]`` is strip j's μ in the traction bound instead of the row's μ (which then
+    only blends the flexibilities)."""
+    worn = 0.0
+    if ti.static(law):
+        # with a law, the march compiled once per pressure shape: else LLVM computes the
+        # elliptic shape's square root on every element and selects, and the divider it
+        # takes is what the law's own square root needs (Archard: −7 points of the solve)
+        if params[p, COLUMN.bound] > 0.5:
+            worn = _march(p, params, store, grid, law, coef, depth, strip_mu, 1.0)
+        else:
+            worn = _march(p, params, store, grid, law, coef, depth, strip_mu, 0.0)
+    else:
+        worn = _march(p, params, store, grid, law, coef, depth, strip_mu, params[p, COLUMN.bound])
+    return worn
+
+
+@ti.func
+def _march(p, params: ti.template(), store: ti.template(), grid: ti.template(), law: ti.template(),
+           coef: ti.template(), depth: ti.template(), strip_mu: ti.template(), elliptic):
+    """:func:`march` with the pressure shape ``elliptic`` (the column ``bound``)."""
     nx = ti.cast(params[p, COLUMN.nx], ti.i32)
     ny = ti.cast(params[p, COLUMN.ny], ti.i32)
     a = params[p, COLUMN.a]
@@ -242,7 +260,6 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
     V = params[p, COLUMN.V]
     sx = params[p, COLUMN.sx]
     sy = params[p, COLUMN.sy]
-    elliptic = params[p, COLUMN.bound]
     if params[p, COLUMN.blend] > 0.5:
         L1, L2, L3 = _blend(L1, L2, L3, a, b, params[p, COLUMN.N], mu, xi, eta, phi)
     dx = 2.0 * sx * a / nx
@@ -259,6 +276,11 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
     uy1 = dx * phi / L3
     x_offset = params[p, COLUMN.offset] * dx
     inv_a2 = 1.0 / (a * a)
+    # behind a select, else LLVM sinks both divisions into the march (x²/a², dx·φ·x̄/L3 per
+    # element): the divider they took is what the slip branch's square root and division
+    # need (measured: the solve −6 … −9 %, the wear law in the march 6–12 points of it less)
+    inv_a2 = ti.select(a > 0.0, inv_a2, 0.0)
+    uy1 = ti.select(L3 > 0.0, uy1, 0.0)
     mu_peak = mu * peak
     slip_x = V / dx * L1
     slip_y = V / dx * L2
@@ -306,6 +328,7 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
         qyB = 0.0
         wornA = 0.0
         wornB = 0.0
+        at = (p * nx + hi) * ny    # depth's index of element (hi, 0), one row less per step
         sA = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])   # Σ tx, Σ ty, Σ x ty, power, n_con, n_adh
         sB = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
         for step in range(hi - lo + 1):
@@ -331,12 +354,15 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
             if ti.static(law):
                 if codeA == 2:
                     rate = wear_laws.depth_rate(law, wc, coef, peak * shA, txA, vxA, vyA, wA)
-                    depth[p, i, jA] = rate
-                    wornA += rate
+                    depth[at + jA] = rate
+                    if ti.static(not wear_laws.from_power(law)):
+                        wornA += rate
                 if codeB == 2:
                     rate = wear_laws.depth_rate(law, wc, coef, peak * shB, txB, vxB, vyB, wB)
-                    depth[p, i, jB] = rate
-                    wornB += rate
+                    depth[at + jB] = rate
+                    if ti.static(not wear_laws.from_power(law)):
+                        wornB += rate
+                at -= ny
         fx += sA[0] + sB[0]
         fy += sA[1] + sB[1]
         mz += (sA[2] - yA * sA[0]) + (sB[2] - yB * sB[0])
@@ -355,6 +381,8 @@ def march(p, params: ti.template(), store: ti.template(), grid: ti.template(), l
     params[p, COLUMN.flx1] = L1
     params[p, COLUMN.flx2] = L2
     params[p, COLUMN.flx3] = L3
+    if ti.static(wear_laws.from_power(law)):
+        worn = wear_laws.volume_from_power(law, wc, power)
     return worn * dA
 
 
