@@ -470,6 +470,10 @@ class Simulation:
         # end-of-step forces to be re-evaluable: not with exact contact on a wheelset
         self.implicit_coupling = scenario.track.flexible.coupling == "implicit" and not c.exact_wheelsets
         self.interface = None          # the last run's railti.model.run.coupling.Interface
+        # False: the track's loads, Newmark steps and rail sampling by the reference path always
+        # (TrackModel.step, RailState.sample), not by one launch (railti.model.run.track_step)
+        self.fused_track = True
+        self._fused_track = None
         self._flange_angle = flange_angle(scenario.wheel_profile)
         self._y_wheel = np.ascontiguousarray(self.table.patches[..., _Y_WHEEL])    # (n, 2, P) [m]
         self._build_seconds = self.setup_seconds = time.perf_counter() - t0
@@ -497,6 +501,18 @@ class Simulation:
                              f"bogie: need > {2 * (half + track.flexible.absorbing_length + 0.6):.1f} m "
                              "(wheelsets must stay clear of the absorbing ends)")
         return tracks, groups
+
+    def fused_track_step(self):
+        """The :class:`~railti.model.run.track_step.FusedTrack` of this run's windows, or None
+        where the reference path takes the track's steps (``fused_track`` False, or
+        :func:`~railti.model.run.track_step.unsupported`)."""
+        from railti.model.run.track_step import FusedTrack, unsupported
+
+        if not self.fused_track or unsupported(self) is not None:
+            return None
+        if self._fused_track is None:
+            self._fused_track = FusedTrack(self)
+        return self._fused_track
 
     def _group_centres(self, t: float) -> list[float]:
         """Track distance [m] of each window's wheelsets' mean design position at time t."""
@@ -709,6 +725,7 @@ class Simulation:
         rails.seconds = 0.0
         f = veh.rhs(contact)
         interface = self.interface = Interface(self, implicit=self.implicit_coupling)
+        fused = self.fused_track_step()
         from railti.model.run.collector import EvaluationCollector
 
         stats = _Stats(self.wheel_names, nadal_limit(self.scenario.contact.mu, self._flange_angle))
@@ -745,12 +762,18 @@ class Simulation:
                 self._check_table(k, t, contact)
                 if self.tracks:
                     s0, c1 = rails.seconds, _contact_seconds(contact)
-                    for model, loads in zip(self.tracks, self.rail_point_loads(kin, forces)):
-                        model.step(dt, loads)
+                    sampled = fused is not None and fused.step(kin, forces)
+                    if not sampled:
+                        for model, loads in zip(self.tracks, self.rail_point_loads(kin, forces)):
+                            model.step(dt, loads)
                     corrected = interface.after_track_step(k, t, kin, forces)
                     for model, centre in zip(self.tracks, self._group_centres(t)):
-                        model.advance_to(centre)
-                    rails.sample(t, rails.lam(kin))
+                        if model.advance_to(centre):
+                            sampled = False
+                    if sampled and corrected is None:
+                        fused.publish(t)
+                    else:
+                        rails.sample(t, rails.lam(kin))
                     if corrected is not None:      # the contact on the rails of the corrected step
                         forces = corrected
                         self._check_table(k, t, contact)

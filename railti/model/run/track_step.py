@@ -1,0 +1,108 @@
+"""The track part of a run's time step as one compiled launch for all track windows.
+
+Per step, :class:`~railti.model.run.simulation.Simulation` loads each window with its
+wheels' contact forces (``rail_point_loads``), advances it by one Newmark step
+(:meth:`~railti.model.track.dynamics.TrackModel.step`) and, after the window's advance to its
+bogie, samples the rails at the wheels for the next step
+(:meth:`~railti.model.run.simulation.RailState.sample`): ≈ 60 NumPy, SciPy and LAPACK calls
+for two windows. :class:`FusedTrack` does the loads, the Newmark steps of all windows and the
+sampling in one launch of :mod:`railti.kernels.track_step` on fixed buffers (the windows'
+states become rows of one array; their own methods keep working on them), the same formulas
+to rounding. The sample is taken before the window's advance and the interface's check of
+the step (:mod:`railti.model.run.coupling`), and used only where neither changed the state:
+a step whose window moves by a bay (once in ≈ 200 steps at 30 m/s) or that the implicit
+coupling corrects is sampled by the reference path after them.
+
+Where it does not apply (:func:`unsupported`: windows that do not share one banded
+factorisation, the SuperLU solver of the benchmark) or a step's inputs are not finite or
+leave a window, the reference path runs instead (its errors are those of the run).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def unsupported(sim) -> str | None:
+    """Why the fused path cannot take ``sim``'s track windows (None: it can)."""
+    tracks = sim.tracks
+    if not tracks:
+        return "no flexible track"
+    first = tracks[0]
+    if any(m.solver != "banded" for m in tracks):
+        return "a window solves with SuperLU"
+    if any(m._key != first._key for m in tracks):
+        return "the windows differ in mesh or parameters"
+    return None
+
+
+class FusedTrack:
+    """The fused track step of one :class:`~railti.model.run.simulation.Simulation` (module
+    docstring). :meth:`step` before the interface's check, :meth:`publish` after the
+    windows' advance when neither moved nor corrected them."""
+
+    def __init__(self, sim):
+        self.sim = sim
+        self._tracks = None       # the list of windows the buffers are bound to
+        self._kernel = None
+        self.steps = 0            # steps taken by the launch
+        self.published = 0        # ... whose sample was the rails' state
+
+    def _bind(self) -> None:
+        """Buffers and the launch for the simulation's present windows (new after each
+        ``initial_state``): their states become the rows of one array."""
+        from railti.kernels.track_step import TrackStep
+
+        sim = self.sim
+        tracks, dt = sim.tracks, sim.dt
+        for m in tracks:
+            if m._dt != dt:
+                m._factorise(dt)
+        first = tracks[0]
+        mesh, lu = first.mesh, first._lu
+        state = np.zeros((len(tracks), first.state.size))
+        for w, m in enumerate(tracks):
+            state[w] = m._x
+            m._x = state[w]
+        a0, _, a2 = first._c
+        params = {"a0": a0, "a2": a2, "half_dt": 0.5 * dt, "element_length": mesh.element_length,
+                  "length": mesh.length, "head_height": sim.scenario.track.params.rail.head_height,
+                  "rail_origin": sim.wheel_track.rail_origin}
+        dofs, coeffs = mesh._row_tables((0, 1, 2, 3))
+        hist = first._history_ordered
+        self._kernel = TrackStep(state, hist.indptr, hist.indices, hist.data, lu.factor, lu.inverse, dofs, coeffs,
+                                 np.asarray(sim.groups), params)
+        self._tracks = tracks
+
+    def step(self, kin, forces) -> bool:
+        """The windows' Newmark steps under ``forces`` (the end-of-step contact at ``kin``) and
+        the rails sampled at the wheels into the kernel's buffer; False where the step's inputs
+        are not finite or a wheel is outside its window (nothing changed: take the reference
+        path)."""
+        sim = self.sim
+        if sim.tracks is not self._tracks:
+            self._bind()
+        g = self._kernel
+        for w, m in enumerate(self._tracks):
+            g.origin[w] = m.origin
+        np.add(kin.station, kin.position[:, 0], out=g.lam)
+        wheels = g.wheels
+        wheels[..., 0:3] = forces.force
+        wheels[..., 3] = forces.point[..., 1]
+        disp = sim.rails.disp
+        wheels[..., 4] = 0.0 if disp is None else disp[..., 1]
+        if not g():
+            return False
+        dt = sim.dt
+        for m in self._tracks:
+            m.time += dt
+        self.steps += 1
+        return True
+
+    def publish(self, t: float) -> None:
+        """The sample of the last :meth:`step` as the rails' state at time t (new arrays, as
+        :meth:`~railti.model.run.simulation.RailState.sample` gives them)."""
+        out = self._kernel.sample.copy()
+        rails = self.sim.rails
+        rails.t0, rails.disp, rails.vel, rails.acc = t, out[0], out[1], out[2]
+        self.published += 1
