@@ -15,7 +15,19 @@ rails, with moments), Newmark step + window advance + the rail-top state (displa
 velocity, acceleration) at the eight wheels, time step 1e-4 s. Batched sampling
 (TrackModel.rail_top_states, one call per window) beside point-by-point sampling with
 TrackMesh.point (as the run did before) in the same process.
-Usage: python benchmarks/bench_track.py [--quick]
+
+The run's own track part (issue 15 item 3): the default scenario of `railti run`
+(benchmarks/bench_run.py's, warmed up), its track lines of the step timed as the run calls
+them, the reference path (Simulation.rail_point_loads + TrackModel.step per window, the
+interface's check, the windows' advance, RailState.sample) against the fused one
+(railti.model.run.track_step: one launch for the loads, both Newmark steps and the sampling,
+then the same check and advance) on the same state, alternated in this process: the best of
+7 rounds of 1000 calls, CPU µs per step; and the compiled launch alone. Then whole runs of
+the scenario (Simulation.fused_track False / True alternated, 3 rounds of 500 steps, the
+fastest by CPU time): CPU µs per step and the run's "track" stage (which also holds the
+contact detail that the table check of the step builds, ContactDetail: ≈ 40–70 µs).
+
+Usage: python benchmarks/bench_track.py [--quick] [--run-step-only]
 """
 
 from __future__ import annotations
@@ -137,6 +149,69 @@ def bench_run_stage(quick: bool) -> dict:
             **{f"{k}_us_per_step_median": float(np.median(v)) for k, v in walls.items()}}
 
 
+def bench_run_track(quick: bool) -> dict:
+    """The track lines of `railti run`'s step, reference vs fused (module docstring)."""
+    from bench_run import prepared, scenario
+
+    sim, y0, _ = prepared(scenario())
+    veh, rails, dt = sim.vehicle, sim.rails, sim.dt
+    run = sim.run(y0=y0, n_steps=20)                  # the rails deflected; sim.interface set
+    assert run.error is None, run.error
+    interface = sim.interface
+    t = rails.t0
+    kin = veh.wheelset_kinematics(t, y0)
+    forces = sim.contact.evaluate(kin)
+    fused = sim.fused_track_step()
+    assert fused is not None
+
+    def reference():
+        for model, loads in zip(sim.tracks, sim.rail_point_loads(kin, forces)):
+            model.step(dt, loads)
+        interface.after_track_step(20, t, kin, forces)
+        for model, centre in zip(sim.tracks, sim._group_centres(t)):
+            model.advance_to(centre)
+        rails.sample(t, rails.lam(kin))
+
+    def fused_step():
+        assert fused.step(kin, forces)
+        corrected = interface.after_track_step(20, t, kin, forces)
+        moved = False
+        for model, centre in zip(sim.tracks, sim._group_centres(t)):
+            moved = bool(model.advance_to(centre)) or moved
+        assert corrected is None and not moved
+        fused.publish(t)
+
+    launch = fused._kernel
+    calls, rounds = (300, 3) if quick else (1000, 7)
+    best = {"reference": np.inf, "fused": np.inf, "launch only": np.inf}
+    saved = [m.state.copy() for m in sim.tracks]
+    for _ in range(rounds):
+        for name, fn in (("reference", reference), ("fused", fused_step), ("launch only", launch)):
+            fn()
+            c0 = time.process_time()
+            for _ in range(calls):
+                fn()
+            best[name] = min(best[name], (time.process_time() - c0) / calls * 1e6)
+            for m, x in zip(sim.tracks, saved):
+                m.state = x
+    steps, runs = (200, 2) if quick else (500, 3)
+    whole = {False: None, True: None}
+    for _ in range(runs):
+        for flag in (False, True):
+            sim.fused_track = flag
+            c0 = time.process_time()
+            summary = sim.run(y0=y0, n_steps=steps)
+            cpu = (time.process_time() - c0) / steps * 1e6
+            assert summary.error is None, summary.error
+            if whole[flag] is None or cpu < whole[flag]["cpu_us_per_step"]:
+                whole[flag] = {"cpu_us_per_step": cpu, "track_stage_us_per_step": summary.stages["track"] / steps * 1e6}
+    sim.fused_track = True
+    return {"calls": calls, "rounds": rounds, "cpu_us_per_step": best, "ratio": best["reference"] / best["fused"],
+            "run_steps": steps, "run": {"reference": whole[False], "fused": whole[True]},
+            "windows": len(sim.tracks), "dofs_per_window": sim.tracks[0].mesh.size,
+            "half_bandwidth": sim.tracks[0]._lu.kd}
+
+
 def bench_one_second(quick: bool) -> dict:
     model = TrackModel(window=30.0, elements_per_bay=4)
     model.step(DT, loads(0.0))
@@ -163,8 +238,29 @@ def bench_receptance(quick: bool) -> list[dict]:
     return rows
 
 
+def print_run_track(r: dict) -> None:
+    b, run = r["cpu_us_per_step"], r["run"]
+    print(f"`railti run` default scenario, track part of the step ({r['windows']} windows x {r['dofs_per_window']} DOFs, "
+          f"kd = {r['half_bandwidth']}): CPU µs per step, best of {r['rounds']} x {r['calls']} calls")
+    print_table(["path", "track lines µs", "run CPU µs/step", "run track stage µs/step"],
+                [["reference", b["reference"], run["reference"]["cpu_us_per_step"], run["reference"]["track_stage_us_per_step"]],
+                 ["fused", b["fused"], run["fused"]["cpu_us_per_step"], run["fused"]["track_stage_us_per_step"]],
+                 ["fused launch only", b["launch only"], "-", "-"]])
+    print(f"reference / fused (track lines): {r['ratio']:.2f}")
+
+
 def main() -> None:
     quick = "--quick" in sys.argv
+    if "--run-step-only" in sys.argv:
+        r = bench_run_track(quick)
+        print_run_track(r)
+        load = os.getloadavg()
+        path = write_json("bench_track_run_step", {**r, "quick": quick, "load_average_1_5_15min_at_end": load})
+        print(f"\nload average (1, 5, 15 min) at the end: {load}; written {path}")
+        return
+    run_track = bench_run_track(quick)
+    print_run_track(run_track)
+    print()
     steps = bench_steps(quick)
     print(f"Time step, window 2 rails x 30 m, dt = {DT:g} s, 4 moving wheel loads at {SPEED} m/s")
     print_table(["el/bay", "solver", "DOFs", "band", "steps", "µs/step mean", "median", "min"],
@@ -188,6 +284,7 @@ def main() -> None:
     path = write_json("bench_track", {"dt_s": DT, "speed_m_s": SPEED, "wheel_load_N": WHEEL_LOAD,
                                       "window_m": 30.0, "quick": quick, "time_step": steps,
                                       "one_second_run": one, "receptance": rec, "run_stage": stage,
+                                      "run_track_part": run_track,
                                       "target_us_per_step": 200.0,
                                       "load_average_1_5_15min_at_end": os.getloadavg()})
     print(f"\nload average (1, 5, 15 min) at the end: {os.getloadavg()}; written {path}")

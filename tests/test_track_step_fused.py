@@ -45,10 +45,8 @@ def _run(sim, y0, fused: bool):
     return np.array(forces), np.array(rails)
 
 
-@pytest.mark.parametrize("case", sorted(CASES))
-def test_fused_run_equals_the_reference_to_its_own_rounding(case):
-    sim = Simulation(parse_scenario_text(CASES[case]))
-    y0 = sim.initial_state()
+def _compare_with_the_reference(sim, y0, case: str) -> None:
+    """The fused run of ``sim`` from y0 against the reference and its one-ulp spread."""
     ref_f, ref_r = _run(sim, y0, False)
     corrected = sim.interface.corrected_steps
     saved = sim._track_start
@@ -65,7 +63,7 @@ def test_fused_run_equals_the_reference_to_its_own_rounding(case):
     # moves per window over the ≤ 0.6 m of the run)
     assert fused.published >= steps - corrected - 2 * len(sim.tracks)
     assert sim.interface.corrected_steps == corrected
-    if case.startswith("curve"):
+    if case != "tangent, irregular":
         assert corrected > 0
     spread_f, spread_r = np.abs(ulp_f - ref_f).max(), np.abs(ulp_r - ref_r).max()
     assert spread_f > 0.0 and spread_r > 0.0           # the baseline measures something
@@ -77,10 +75,33 @@ def test_fused_run_equals_the_reference_to_its_own_rounding(case):
 
 @pytest.fixture(scope="module")
 def tangent():
+    """The irregular tangent case at its start state y0; the tests after the first find it
+    after a run (the rails deflected and moving)."""
     sim = Simulation(parse_scenario_text(CASES["tangent, irregular"]))
-    y0 = sim.initial_state()
-    sim.run(y0=y0, n_steps=30)           # the rails deflected and moving
-    return sim, y0
+    return sim, sim.initial_state()
+
+
+def test_fused_run_equals_the_reference_to_its_own_rounding(tangent):
+    sim, y0 = tangent
+    _compare_with_the_reference(sim, y0, "tangent, irregular")
+
+
+def test_steps_the_implicit_coupling_corrects_equal_the_reference(monkeypatch):
+    # every wheel's exact gain computed and every step corrected (the thresholds at 0): the
+    # fused step's sample is then not used, the reference samples the corrected rails
+    from railti.model.run import coupling
+
+    monkeypatch.setattr(coupling, "GAIN_CHECK", 0.0)
+    monkeypatch.setattr(coupling, "GAIN_IMPLICIT", 0.0)
+    text = CASES["tangent, irregular"].replace("distance = 0.6", "distance = 0.09")
+    sim = Simulation(parse_scenario_text(text))
+    _compare_with_the_reference(sim, sim.initial_state(), "every step corrected")
+
+
+@pytest.mark.slow
+def test_fused_run_in_the_flanging_curve_equals_the_reference():
+    sim = Simulation(parse_scenario_text(CASES["curve, flanging"]))
+    _compare_with_the_reference(sim, sim.initial_state(), "curve, flanging")
 
 
 def _step_inputs(sim, y):
@@ -125,7 +146,9 @@ def test_a_wheel_outside_its_window_or_a_force_not_finite_changes_nothing(tangen
     before = [m.state.copy() for m in sim.tracks]
     times = [m.time for m in sim.tracks]
     far = kin.station.copy()
-    far[0] += 20.0                       # beyond the 12 m window of its bogie
+    loaded = int(np.argmax(np.abs(forces.force[..., 2]).min(axis=1)))    # both wheels loaded
+    assert np.all(forces.force[loaded, :, 2] != 0.0)
+    far[loaded] += 20.0                  # beyond the 12 m window of its bogie
     outside = type(kin)(**{**kin.__dict__, "station": far})
     assert not fused.step(outside, forces)
     bad = type(forces)(**{**forces.__dict__, "force": forces.force.copy()})

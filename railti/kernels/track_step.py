@@ -40,16 +40,13 @@ from railti.kernels import BoundLaunch, Columns, runtime
 ti = runtime()
 
 # the packed arrays' layouts: offsets and sizes in ``index``'s head, the scalars in ``fixed``
-HEAD = Columns(("n", "kd", "windows", "wheelsets", "elements", "last_element",
-                "ptr", "idx", "inverse", "dofs", "group",                        # into index
-                "hist", "lower", "upper", "recip", "coeffs", "params",           # into fixed
-                "origin", "wheels", "lam", "sample", "flag", "rhs", "load", "x"))  # into work
-PARAMS = Columns(("a0", "a2", "half_dt", "element_length", "length", "head_height", "rail_origin"))
+HEAD = Columns(("n", "kd", "width", "windows", "wheelsets", "elements", "last_element",
+                "ell", "inverse", "dofs", "group",                               # into index
+                "mass", "damping", "lower", "upper", "recip", "coeffs", "params",  # into fixed
+                "origin", "wheels", "lam", "sample", "flag", "predictor", "rhs", "load", "x"))  # into work
+PARAMS = Columns(("a0", "a1", "a2", "half_dt", "element_length", "length", "head_height", "rail_origin"))
 WHEEL = Columns(("fx", "fy", "fz", "y", "rail_y"))
-# the rail under each wheel (wheels left first, rails right first: 0 right, 1 left) and the
-# wheel's side sign (left +1, right −1)
-RAIL_OF_WHEEL = (1, 0)
-SIGN_OF_WHEEL = (1.0, -1.0)
+# wheel c (0 left, 1 right) stands on rail 1 − c (0 right, 1 left), its side sign is 1 − 2c
 _LATERAL, _VERTICAL, _ROLL = 1, 2, 3
 _ROWS = 4                 # the point table's rows: axial, lateral, vertical, roll
 _WHEEL_COLUMNS = len(WHEEL)
@@ -84,7 +81,7 @@ def _dof(index: ti.template(), rail, e, row, k):
 
 
 @ti.func
-def _loads(w, state: ti.template(), fixed: ti.template(), index: ti.template(), work: ti.template()):
+def _loads(w, fixed: ti.template(), index: ti.template(), work: ti.template()):
     """Step 1 for window w: its wheels' loads into ``work``'s load vector (solver's rows)."""
     n = index[HEAD.n]
     p0, c0 = index[HEAD.params], index[HEAD.coeffs]
@@ -92,102 +89,68 @@ def _loads(w, state: ti.template(), fixed: ti.template(), index: ti.template(), 
     for i in range(index[HEAD.wheelsets]):
         if index[index[HEAD.group] + i] == w:
             e, xi, xi2, xi3 = _element(index, fixed, work[index[HEAD.lam] + i] - work[index[HEAD.origin] + w])
-            for c in ti.static(range(2)):
+            for c in range(2):
                 q = index[HEAD.wheels] + (2 * i + c) * _WHEEL_COLUMNS
                 fx, fy, fz = -work[q + WHEEL.fx], -work[q + WHEEL.fy], -work[q + WHEEL.fz]
                 if fx != 0.0 or fy != 0.0 or fz != 0.0:
-                    axis = SIGN_OF_WHEEL[c] * fixed[p0 + PARAMS.rail_origin] + work[q + WHEEL.rail_y]
+                    axis = (1.0 - 2.0 * c) * fixed[p0 + PARAMS.rail_origin] + work[q + WHEEL.rail_y]
                     moment = (work[q + WHEEL.y] - axis) * fz - h * fy
-                    coeff = ti.Vector([fx, fy, fz, moment], dt=ti.f64)
-                    for row in ti.static(range(_ROWS)):
-                        for k in ti.static(range(4)):
-                            at = index[index[HEAD.inverse] + _dof(index, RAIL_OF_WHEEL[c], e, row, k)]
-                            work[index[HEAD.load] + w * n + at] += _weight(fixed, c0, 4 * row + k, xi, xi2, xi3) \
-                                * coeff[row]
+                    for row in range(_ROWS):
+                        f = ti.select(row == 0, fx, ti.select(row == 1, fy, ti.select(row == 2, fz, moment)))
+                        for k in range(4):
+                            at = index[index[HEAD.inverse] + _dof(index, 1 - c, e, row, k)]
+                            work[index[HEAD.load] + w * n + at] += _weight(fixed, c0, 4 * row + k, xi, xi2, xi3) * f
 
 
 @ti.func
-def _newmark_pair(w0, w1, state: ti.template(), fixed: ti.template(), index: ti.template(), work: ti.template()):
-    """Steps 2–4 for the windows w0 and w1 side by side (w1 = w0 for an odd last window:
-    every element is read before it is written, so it comes out the same)."""
-    n, kd = index[HEAD.n], index[HEAD.kd]
-    ptr, idx, hist = index[HEAD.ptr], index[HEAD.idx], index[HEAD.hist]
-    rhs, load, x = index[HEAD.rhs], index[HEAD.load], index[HEAD.x]
-    s0, s1 = w0 * 3 * n, w1 * 3 * n
-    r0, r1 = w0 * n, w1 * n
-    # 2. history × state + loads (the load vector left zero for the next step)
+def _newmark(w, state: ti.template(), fixed: ti.template(), index: ti.template(), work: ti.template()):
+    """Steps 2–4 for window w."""
+    n, kd, width = index[HEAD.n], index[HEAD.kd], index[HEAD.width]
+    ell, mass, damp = index[HEAD.ell], index[HEAD.mass], index[HEAD.damping]
+    s0, r0 = w * 3 * n, w * n
+    rhs, load, q = index[HEAD.rhs] + r0, index[HEAD.load] + r0, index[HEAD.predictor] + 2 * r0
+    p0 = index[HEAD.params]
+    c0, c1, c2, half_dt = fixed[p0 + PARAMS.a0], fixed[p0 + PARAMS.a1], fixed[p0 + PARAMS.a2], fixed[p0 + PARAMS.half_dt]
+    # 2. the history M (a0 u + a2 v + a) + C (a1 u + v), plus the loads (the load vector is
+    # left zero for the next step)
+    for d in range(n):
+        u, v = state[s0 + d], state[s0 + n + d]
+        work[q + 2 * d] = (c0 * u + c2 * v) + state[s0 + 2 * n + d]
+        work[q + 2 * d + 1] = c1 * u + v
     for r in range(n):
-        a = 0.0
-        b = 0.0
-        for jj in range(index[ptr + r], index[ptr + r + 1]):
-            col = index[idx + jj]
-            value = fixed[hist + jj]
-            a += value * state[s0 + col]
-            b += value * state[s1 + col]
-        l0, l1 = work[load + r0 + r], work[load + r1 + r]
-        work[load + r0 + r] = 0.0
-        work[load + r1 + r] = 0.0
-        work[rhs + r0 + r] = a + l0
-        work[rhs + r1 + r] = b + l1
-    # 3. U^T y = b, then U z = y; per row the older terms in two chains, the newest last
+        sm, sc = 0.0, 0.0
+        for k in range(width):
+            col = 2 * index[ell + r * width + k]
+            sm += fixed[mass + r * width + k] * work[q + col]
+            sc += fixed[damp + r * width + k] * work[q + col + 1]
+        work[rhs + r] = (sm + sc) + work[load + r]
+        work[load + r] = 0.0
+    # 3. U^T y = b, then U z = y (x padded by kd zeros at both ends: every row has kd terms)
     lower, upper, recip = index[HEAD.lower], index[HEAD.upper], index[HEAD.recip]
+    x = index[HEAD.x] + w * (n + 2 * kd) + kd       # x_i = work[x + i], i ∈ [−kd, n + kd)
     for j in range(n):
-        lo = ti.max(0, j - kd)
-        row = lower + j * (kd + 1) + kd - j           # + i: U[i, j]
-        a0, b0, a1, b1 = 0.0, 0.0, 0.0, 0.0
-        older = ti.max(j - 1 - lo, 0)
-        for mm in range(older // 2):
-            i = lo + 2 * mm
-            a0 += fixed[row + i] * work[x + r0 + i]
-            b0 += fixed[row + i + 1] * work[x + r0 + i + 1]
-            a1 += fixed[row + i] * work[x + r1 + i]
-            b1 += fixed[row + i + 1] * work[x + r1 + i + 1]
-        if older % 2 == 1:
-            i = j - 2
-            a0 += fixed[row + i] * work[x + r0 + i]
-            a1 += fixed[row + i] * work[x + r1 + i]
-        t0 = work[rhs + r0 + j] - (a0 + b0)
-        t1 = work[rhs + r1 + j] - (a1 + b1)
-        if j > 0:
-            t0 -= fixed[row + j - 1] * work[x + r0 + j - 1]
-            t1 -= fixed[row + j - 1] * work[x + r1 + j - 1]
-        work[x + r0 + j] = t0 * fixed[recip + j]
-        work[x + r1 + j] = t1 * fixed[recip + j]
+        row = lower + j * (kd + 1)                    # + m: U[j − kd + m, j]
+        t = work[rhs + j]
+        for m in range(kd):
+            t -= fixed[row + m] * work[x + j - kd + m]
+        work[x + j] = t * fixed[recip + j]
     for jj in range(n):
         i = n - 1 - jj
-        top = ti.min(kd, n - 1 - i)
         row = upper + i * (kd + 1)                    # + m: U[i, i + m]
-        a0, b0, a1, b1 = 0.0, 0.0, 0.0, 0.0
-        older = ti.max(top - 1, 0)                    # the terms m = 2 … top
-        for mm in range(older // 2):
-            m = top - 2 * mm
-            a0 += fixed[row + m] * work[x + r0 + i + m]
-            b0 += fixed[row + m - 1] * work[x + r0 + i + m - 1]
-            a1 += fixed[row + m] * work[x + r1 + i + m]
-            b1 += fixed[row + m - 1] * work[x + r1 + i + m - 1]
-        if older % 2 == 1:
-            a0 += fixed[row + 2] * work[x + r0 + i + 2]
-            a1 += fixed[row + 2] * work[x + r1 + i + 2]
-        t0 = work[x + r0 + i] - (a0 + b0)
-        t1 = work[x + r1 + i] - (a1 + b1)
-        if top > 0:
-            t0 -= fixed[row + 1] * work[x + r0 + i + 1]
-            t1 -= fixed[row + 1] * work[x + r1 + i + 1]
-        work[x + r0 + i] = t0 * fixed[recip + i]
-        work[x + r1 + i] = t1 * fixed[recip + i]
+        t = work[x + i]
+        for mm in range(kd):
+            m = kd - mm                               # the farthest first
+            t -= fixed[row + m] * work[x + i + m]
+        work[x + i] = t * fixed[recip + i]
     # 4. Newmark's update (β = ¼, γ = ½) in the reference's order of operations
-    p0 = index[HEAD.params]
-    c0, c2, half_dt = fixed[p0 + PARAMS.a0], fixed[p0 + PARAMS.a2], fixed[p0 + PARAMS.half_dt]
     inverse = index[HEAD.inverse]
     for d in range(n):
-        k = index[inverse + d]
-        un0, un1 = work[x + r0 + k], work[x + r1 + k]
-        u0, v0, acc0 = state[s0 + d], state[s0 + n + d], state[s0 + 2 * n + d]
-        u1, v1, acc1 = state[s1 + d], state[s1 + n + d], state[s1 + 2 * n + d]
-        new0 = ((u0 - un0) * -c0 - c2 * v0) - acc0
-        new1 = ((u1 - un1) * -c0 - c2 * v1) - acc1
-        state[s0 + d], state[s0 + n + d], state[s0 + 2 * n + d] = un0, v0 + (acc0 + new0) * half_dt, new0
-        state[s1 + d], state[s1 + n + d], state[s1 + 2 * n + d] = un1, v1 + (acc1 + new1) * half_dt, new1
+        un = work[x + index[inverse + d]]
+        u, v, a = state[s0 + d], state[s0 + n + d], state[s0 + 2 * n + d]
+        new = ((u - un) * -c0 - c2 * v) - a
+        state[s0 + d] = un
+        state[s0 + n + d] = v + (a + new) * half_dt
+        state[s0 + 2 * n + d] = new
 
 
 @ti.func
@@ -198,19 +161,19 @@ def _sample(state: ti.template(), fixed: ti.template(), index: ti.template(), wo
     for i in range(nw):
         w = index[index[HEAD.group] + i]
         e, xi, xi2, xi3 = _element(index, fixed, work[index[HEAD.lam] + i] - work[index[HEAD.origin] + w])
-        for c in ti.static(range(2)):
-            rail = RAIL_OF_WHEEL[c]
-            for part in ti.static(range(3)):
-                vals = ti.Vector([0.0, 0.0, 0.0, 0.0], dt=ti.f64)
-                for row in ti.static((_LATERAL, _VERTICAL, _ROLL)):
-                    s = 0.0
-                    for k in ti.static(range(4)):
-                        s += state[(w * 3 + part) * n + _dof(index, rail, e, row, k)] \
-                            * _weight(fixed, c0, 4 * row + k, xi, xi2, xi3)
-                    vals[row] = s
+        for c in range(2):
+            for part in range(3):
+                lateral, vertical, roll = 0.0, 0.0, 0.0
+                base = (w * 3 + part) * n
+                for k in range(4):
+                    lateral += state[base + _dof(index, 1 - c, e, _LATERAL, k)] \
+                        * _weight(fixed, c0, 4 * _LATERAL + k, xi, xi2, xi3)
+                    vertical += state[base + _dof(index, 1 - c, e, _VERTICAL, k)] \
+                        * _weight(fixed, c0, 4 * _VERTICAL + k, xi, xi2, xi3)
+                    roll += state[base + _dof(index, 1 - c, e, _ROLL, k)] * _weight(fixed, c0, 4 * _ROLL + k, xi, xi2, xi3)
                 out = index[HEAD.sample] + ((part * nw + i) * 2 + c) * 2
-                work[out] = vals[_VERTICAL]
-                work[out + 1] = vals[_LATERAL] - h * vals[_ROLL]
+                work[out] = vertical
+                work[out + 1] = lateral - h * roll
 
 
 @ti.kernel
@@ -230,42 +193,45 @@ def _track_step(state: ti.types.ndarray(dtype=ti.f64, ndim=1), fixed: ti.types.n
                     bad = 1
         work[index[HEAD.flag]] = ti.cast(bad, ti.f64)
         if bad == 0:
-            W = index[HEAD.windows]
-            for w in range(W):
-                _loads(w, state, fixed, index, work)
-            for p in range((W + 1) // 2):
-                _newmark_pair(2 * p, ti.min(2 * p + 1, W - 1), state, fixed, index, work)
+            for w in range(index[HEAD.windows]):
+                _loads(w, fixed, index, work)
+                _newmark(w, state, fixed, index, work)
             _sample(state, fixed, index, work)
 
 
 class TrackStep:
-    """The packed arrays and the bound launch of :func:`_track_step` (the module docstring).
+    """The packed arrays and the launch of :func:`_track_step` (the module docstring).
 
     ``state`` (W, 3n) the windows' [u, v, a] (the caller's: the windows' own buffers are views
-    of its rows); ``indptr``, ``indices``, ``data`` the history matrix (n, 3n) in CSR, rows in
-    the solver's order; ``band`` (kd + 1, n) the Cholesky factor U in LAPACK's upper band form
-    (band[kd + i − j, j] = U[i, j]); ``inverse`` (n,) natural DOF → solver row; ``dofs``
+    of its rows); ``mass``, ``damping`` (n, n) the matrices M and C (SciPy sparse) and ``perm``
+    (n,) the solver's order (row r of the right-hand side is DOF perm[r]); ``band`` (kd + 1, n)
+    the Cholesky factor U of K + a1 C + a0 M in LAPACK's upper band form (band[kd + i − j, j]
+    = U[i, j]) in that order; ``inverse`` (n,) natural DOF → solver row; ``dofs``
     (2, elements, 4, 4) and ``coeffs`` (4, 16) the point table (natural DOFs and the shape
     functions' coefficients, rows axial, lateral, vertical, roll); ``group`` (nw,) each
     wheelset's window; ``params`` {name: value} the :data:`PARAMS`. Per step, write the views
     ``origin`` (W,) [m], ``wheels`` (nw, 2, len(WHEEL)), ``lam`` (nw,) [m], call, read
     ``sample`` (3, nw, 2, 2)."""
 
-    def __init__(self, state, indptr, indices, data, band, inverse, dofs, coeffs, group, params: dict):
+    def __init__(self, state, mass, damping, perm, band, inverse, dofs, coeffs, group, params: dict):
         W, n = state.shape[0], inverse.shape[0]
         kd = band.shape[0] - 1
         nw = group.shape[0]
         self.state = state
-        lower = band.T                                        # lower[j, m] = U[j − kd + m, j]
+        ell, m_rows, c_rows = _rows_of(mass, damping, perm)
+        width = ell.shape[1]
+        lower = band.T.copy()                                 # lower[j, m] = U[j − kd + m, j]
+        for j in range(kd):
+            lower[j, : kd - j] = 0.0                          # (outside the matrix)
         upper = np.zeros((n, kd + 1))                         # upper[i, m] = U[i, i + m]
         for m in range(kd + 1):
             upper[: n - m, m] = band[kd - m, m:]
-        fixed_parts = {"hist": data, "lower": lower, "upper": upper, "recip": 1.0 / band[kd],
+        fixed_parts = {"mass": m_rows, "damping": c_rows, "lower": lower, "upper": upper, "recip": 1.0 / band[kd],
                        "coeffs": coeffs, "params": np.array([params[name] for name in PARAMS], dtype=float)}
-        index_parts = {"ptr": indptr, "idx": indices, "inverse": inverse, "dofs": dofs, "group": group}
+        index_parts = {"ell": ell, "inverse": inverse, "dofs": dofs, "group": group}
         work_parts = {"origin": W, "wheels": nw * 2 * _WHEEL_COLUMNS, "lam": nw, "sample": 3 * nw * 4, "flag": 1,
-                      "rhs": W * n, "load": W * n, "x": W * n}
-        head = {"n": n, "kd": kd, "windows": W, "wheelsets": nw, "elements": dofs.shape[1],
+                      "predictor": 2 * W * n, "rhs": W * n, "load": W * n, "x": W * (n + 2 * kd)}
+        head = {"n": n, "kd": kd, "width": width, "windows": W, "wheelsets": nw, "elements": dofs.shape[1],
                 "last_element": dofs.shape[1] - 1}
         at = len(HEAD)
         for name, part in index_parts.items():
@@ -289,10 +255,32 @@ class TrackStep:
             return self.work[head[name]: head[name] + int(np.prod(shape))].reshape(shape)
         self.origin, self.wheels, self.lam = view("origin", (W,)), view("wheels", (nw, 2, len(WHEEL))), view("lam", (nw,))
         self.sample, self.flag = view("sample", (3, nw, 2, 2)), view("flag", (1,))
-        self._launch = BoundLaunch(_track_step, state.reshape(-1), self.fixed, self.index, self.work)
+        self._arrays = (state.reshape(-1), self.fixed, self.index, self.work)
+        self._launch = BoundLaunch(_track_step, *self._arrays)
 
     def __call__(self) -> bool:
         """One launch; False (nothing changed) where a wheel's input is not finite or outside
         its window."""
         self._launch()
         return self.flag[0] == 0.0
+
+
+def _rows_of(mass, damping, perm):
+    """(columns (n, width) i32, M's entries (n, width), C's entries (n, width)): the rows
+    perm[r] of M and C on their common pattern, padded to its longest row with zeros (column 0)."""
+    import scipy.sparse as sp
+
+    M, C = sp.csr_matrix(mass)[perm], sp.csr_matrix(damping)[perm]
+    pattern = (abs(M) + abs(C)).tocsr()
+    pattern.sort_indices()
+    counts = np.diff(pattern.indptr)
+    width = int(counts.max())
+    n, nnz = M.shape[0], pattern.nnz
+    rows = np.repeat(np.arange(n), counts)
+    slot = np.arange(nnz) - pattern.indptr[rows]
+    cols = np.zeros((n, width), dtype=np.int32)
+    m_rows, c_rows = np.zeros((n, width)), np.zeros((n, width))
+    cols[rows, slot] = pattern.indices
+    m_rows[rows, slot] = np.asarray(M[rows, pattern.indices]).ravel()
+    c_rows[rows, slot] = np.asarray(C[rows, pattern.indices]).ravel()
+    return cols, m_rows, c_rows

@@ -64,14 +64,13 @@ class FusedTrack:
         for w, m in enumerate(tracks):
             state[w] = m._x
             m._x = state[w]
-        a0, _, a2 = first._c
-        params = {"a0": a0, "a2": a2, "half_dt": 0.5 * dt, "element_length": mesh.element_length,
+        a0, a1, a2 = first._c
+        params = {"a0": a0, "a1": a1, "a2": a2, "half_dt": 0.5 * dt, "element_length": mesh.element_length,
                   "length": mesh.length, "head_height": sim.scenario.track.params.rail.head_height,
                   "rail_origin": sim.wheel_track.rail_origin}
         dofs, coeffs = mesh._row_tables((0, 1, 2, 3))
-        hist = first._history_ordered
-        self._kernel = TrackStep(state, hist.indptr, hist.indices, hist.data, lu.factor, lu.inverse, dofs, coeffs,
-                                 np.asarray(sim.groups), params)
+        self._kernel = TrackStep(state, first.matrices.M, first.matrices.C, lu.perm, lu.factor, lu.inverse, dofs,
+                                 coeffs, np.asarray(sim.groups), params)
         self._tracks = tracks
 
     def step(self, kin, forces) -> bool:
