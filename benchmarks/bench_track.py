@@ -20,8 +20,8 @@ The run's own track part (issue 15 item 3): the default scenario of `railti run`
 (benchmarks/bench_run.py's, warmed up), its track lines of the step timed as the run calls
 them, the reference path (Simulation.rail_point_loads + TrackModel.step per window, the
 interface's check, the windows' advance, RailState.sample) against the fused one
-(railti.model.run.track_step: one launch for the loads, both Newmark steps and the sampling,
-then the same check and advance) on the same state, alternated in this process: the best of
+(railti.model.run.track_step: one launch for the loads, both Newmark steps, the sampling and
+the interface's gain bound, then the same check given that bound, and the advance) on the same state, alternated in this process: the best of
 7 rounds of 1000 calls, CPU µs per step; and the compiled launch alone. Then whole runs of
 the scenario (Simulation.fused_track False / True alternated, 3 rounds of 500 steps, the
 fastest by CPU time): CPU µs per step and the run's "track" stage (which also holds the
@@ -174,7 +174,7 @@ def bench_run_track(quick: bool) -> dict:
 
     def fused_step():
         assert fused.step(kin, forces)
-        corrected = interface.after_track_step(20, t, kin, forces)
+        corrected = interface.after_track_step(20, t, kin, forces, fused.bound)
         moved = False
         for model, centre in zip(sim.tracks, sim._group_centres(t)):
             moved = bool(model.advance_to(centre)) or moved

@@ -48,7 +48,7 @@ def _run(sim, y0, fused: bool):
 def _compare_with_the_reference(sim, y0, case: str) -> None:
     """The fused run of ``sim`` from y0 against the reference and its one-ulp spread."""
     ref_f, ref_r = _run(sim, y0, False)
-    corrected = sim.interface.corrected_steps
+    corrected, max_bound = sim.interface.corrected_steps, sim.interface.max_bound
     saved = sim._track_start
     sim._track_start = [(np.nextafter(x, np.inf), origin, t) for x, origin, t in saved]
     ulp_f, ulp_r = _run(sim, y0, False)
@@ -63,6 +63,7 @@ def _compare_with_the_reference(sim, y0, case: str) -> None:
     # moves per window over the ≤ 0.6 m of the run)
     assert fused.published >= steps - corrected - 2 * len(sim.tracks)
     assert sim.interface.corrected_steps == corrected
+    assert sim.interface.max_bound == pytest.approx(max_bound, rel=1e-9)   # its wheels' loads: as the forces
     if case != "tangent, irregular":
         assert corrected > 0
     spread_f, spread_r = np.abs(ulp_f - ref_f).max(), np.abs(ulp_r - ref_r).max()
@@ -137,6 +138,26 @@ def test_one_step_equals_the_track_models_step_and_sampling(tangent):
             assert np.abs(got[part * n:(part + 1) * n] - want).max() <= tol * np.abs(want).max()
     for part in range(3):
         assert np.abs(got_sample[part] - want_sample[part]).max() <= tol * np.abs(want_sample[part]).max()
+
+
+def test_the_gain_bound_of_the_launch_equals_the_interfaces(tangent):
+    # Interface.gain_bound is the expected value; a handful of products and one division per
+    # wheel: equal to a few ulps (4 ε relative: each of the ≤ 4 roundings may differ once)
+    sim, y0 = tangent
+    kin, forces = _step_inputs(sim, y0)
+    interface, detail = sim.interface, sim.contact.last
+    lam = sim.rails.lam(kin)
+    want = interface.gain_bound(detail, lam, np.searchsorted(interface._upper, detail.argument)).max()
+    fused = sim.fused_track_step()
+    assert fused.step(kin, forces)
+    assert want > 0.0
+    assert abs(fused.bound - want) <= 4 * np.finfo(float).eps * want
+    # the run's interface skips its own bound when given one at or below GAIN_CHECK
+    from railti.model.run.coupling import GAIN_CHECK
+
+    interface.max_bound = 0.0
+    assert interface.after_track_step(1, sim.rails.t0, kin, forces, 0.5 * GAIN_CHECK) is None
+    assert interface.max_bound == 0.5 * GAIN_CHECK
 
 
 def test_a_wheel_outside_its_window_or_a_force_not_finite_changes_nothing(tangent):

@@ -40,16 +40,22 @@ from railti.kernels import BoundLaunch, Columns, runtime
 ti = runtime()
 
 # the packed arrays' layouts: offsets and sizes in ``index``'s head, the scalars in ``fixed``
-HEAD = Columns(("n", "kd", "width", "windows", "wheelsets", "elements", "last_element",
+HEAD = Columns(("n", "kd", "width", "windows", "wheelsets", "elements", "last_element", "intervals",
                 "ell", "inverse", "dofs", "group",                               # into index
                 "mass", "damping", "lower", "upper", "recip", "coeffs", "params",  # into fixed
-                "origin", "wheels", "lam", "sample", "flag", "predictor", "rhs", "load", "x"))  # into work
-PARAMS = Columns(("a0", "a1", "a2", "half_dt", "element_length", "length", "head_height", "rail_origin"))
+                "nodes", "allowed",
+                "origin", "wheels", "lam", "sample", "flag", "predictor", "rhs", "load", "x",  # into work
+                "contact", "bound"))
+PARAMS = Columns(("a0", "a1", "a2", "half_dt", "element_length", "length", "head_height", "rail_origin",
+                  "g_zz", "g_yy"))
 WHEEL = Columns(("fx", "fy", "fz", "y", "rail_y"))
+CONTACT = Columns(("in_contact", "normal", "approach", "argument"))
+NOT_FINITE = 1.0e300      # the bound written where a wheel's contact input is not finite
 # wheel c (0 left, 1 right) stands on rail 1 − c (0 right, 1 left), its side sign is 1 − 2c
 _LATERAL, _VERTICAL, _ROLL = 1, 2, 3
 _ROWS = 4                 # the point table's rows: axial, lateral, vertical, roll
 _WHEEL_COLUMNS = len(WHEEL)
+_CONTACT_COLUMNS = len(CONTACT)
 
 
 @ti.func
@@ -176,6 +182,40 @@ def _sample(state: ti.template(), fixed: ti.template(), index: ti.template(), wo
                 work[out + 1] = lateral - h * roll
 
 
+@ti.func
+def _gain_bound(fixed: ti.template(), index: ti.template(), work: ti.template()):
+    """Step 0: the largest interface gain bound of the wheels (railti.model.run.coupling's
+    ``Interface.gain_bound``): k (G_zz + G_yy allowed[interval, wheel]), k = 1.5 N / max(δ, 1e-12)
+    in contact, else 0, interval the number of inner table nodes below the wheel's argument
+    (``np.searchsorted``'s); :data:`NOT_FINITE` where an input is not finite."""
+    p0, nodes, allowed = index[HEAD.params], index[HEAD.nodes], index[HEAD.allowed]
+    g_zz, g_yy = fixed[p0 + PARAMS.g_zz], fixed[p0 + PARAMS.g_yy]
+    m = index[HEAD.intervals] - 1                  # inner nodes
+    largest = 0.0
+    for i in range(index[HEAD.wheelsets]):
+        for c in range(2):
+            q = index[HEAD.contact] + (2 * i + c) * _CONTACT_COLUMNS
+            finite = True
+            for col in range(_CONTACT_COLUMNS):
+                finite = finite and _finite(work[q + col])
+            if not finite:
+                largest = NOT_FINITE
+            elif largest < NOT_FINITE:
+                arg = work[q + CONTACT.argument]
+                lo, hi = 0, m                       # the first inner node ≥ arg (m: none)
+                while lo < hi:
+                    mid = (lo + hi) // 2
+                    if fixed[nodes + mid] < arg:
+                        lo = mid + 1
+                    else:
+                        hi = mid
+                k = 0.0
+                if work[q + CONTACT.in_contact] != 0.0:
+                    k = 1.5 * work[q + CONTACT.normal] / ti.max(work[q + CONTACT.approach], 1e-12)
+                largest = ti.max(largest, k * (g_zz + g_yy * fixed[allowed + 2 * lo + c]))
+    work[index[HEAD.bound]] = largest
+
+
 @ti.kernel
 def _track_step(state: ti.types.ndarray(dtype=ti.f64, ndim=1), fixed: ti.types.ndarray(dtype=ti.f64, ndim=1),
                 index: ti.types.ndarray(dtype=ti.i32, ndim=1), work: ti.types.ndarray(dtype=ti.f64, ndim=1)):
@@ -192,6 +232,7 @@ def _track_step(state: ti.types.ndarray(dtype=ti.f64, ndim=1), fixed: ti.types.n
                 if not _finite(work[index[HEAD.wheels] + i * 2 * _WHEEL_COLUMNS + q]):
                     bad = 1
         work[index[HEAD.flag]] = ti.cast(bad, ti.f64)
+        _gain_bound(fixed, index, work)
         if bad == 0:
             for w in range(index[HEAD.windows]):
                 _loads(w, fixed, index, work)
@@ -213,7 +254,8 @@ class TrackStep:
     ``origin`` (W,) [m], ``wheels`` (nw, 2, len(WHEEL)), ``lam`` (nw,) [m], call, read
     ``sample`` (3, nw, 2, 2)."""
 
-    def __init__(self, state, mass, damping, perm, band, inverse, dofs, coeffs, group, params: dict):
+    def __init__(self, state, mass, damping, perm, band, inverse, dofs, coeffs, group, params: dict,
+                 nodes, allowed):
         W, n = state.shape[0], inverse.shape[0]
         kd = band.shape[0] - 1
         nw = group.shape[0]
@@ -227,11 +269,13 @@ class TrackStep:
         for m in range(kd + 1):
             upper[: n - m, m] = band[kd - m, m:]
         fixed_parts = {"mass": m_rows, "damping": c_rows, "lower": lower, "upper": upper, "recip": 1.0 / band[kd],
-                       "coeffs": coeffs, "params": np.array([params[name] for name in PARAMS], dtype=float)}
+                       "coeffs": coeffs, "params": np.array([params.get(name, 0.0) for name in PARAMS], dtype=float),
+                       "nodes": nodes, "allowed": allowed}
         index_parts = {"ell": ell, "inverse": inverse, "dofs": dofs, "group": group}
         work_parts = {"origin": W, "wheels": nw * 2 * _WHEEL_COLUMNS, "lam": nw, "sample": 3 * nw * 4, "flag": 1,
-                      "predictor": 2 * W * n, "rhs": W * n, "load": W * n, "x": W * (n + 2 * kd)}
-        head = {"n": n, "kd": kd, "width": width, "windows": W, "wheelsets": nw, "elements": dofs.shape[1],
+                      "predictor": 2 * W * n, "rhs": W * n, "load": W * n, "x": W * (n + 2 * kd),
+                      "contact": nw * 2 * _CONTACT_COLUMNS, "bound": 1}
+        head = {"intervals": allowed.shape[0], "n": n, "kd": kd, "width": width, "windows": W, "wheelsets": nw, "elements": dofs.shape[1],
                 "last_element": dofs.shape[1] - 1}
         at = len(HEAD)
         for name, part in index_parts.items():
@@ -255,6 +299,9 @@ class TrackStep:
             return self.work[head[name]: head[name] + int(np.prod(shape))].reshape(shape)
         self.origin, self.wheels, self.lam = view("origin", (W,)), view("wheels", (nw, 2, len(WHEEL))), view("lam", (nw,))
         self.sample, self.flag = view("sample", (3, nw, 2, 2)), view("flag", (1,))
+        self.contact, self.bound = view("contact", (nw, 2, _CONTACT_COLUMNS)), view("bound", (1,))
+        self.params = self.fixed[head["params"]: head["params"] + len(PARAMS)]
+        self.allowed = self.fixed[head["allowed"]: head["allowed"] + allowed.size].reshape(allowed.shape)
         self._arrays = (state.reshape(-1), self.fixed, self.index, self.work)
         self._launch = BoundLaunch(_track_step, *self._arrays)
 

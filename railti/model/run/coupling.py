@@ -161,11 +161,16 @@ class Interface:
         return k * (gz + gy * self._allowed[interval, self._sides])
 
     # -- one step -----------------------------------------------------------------------
-    def after_track_step(self, k: int, t: float, kin, forces):
+    def after_track_step(self, k: int, t: float, kin, forces, largest: float | None = None):
         """After the windows' Newmark steps with ``forces`` (the end-of-step contact from the
         rails' predictor): the contact forces on the corrected rails where the step was
         corrected (:meth:`_solve`), else None; SolverError where the staggered coupling is
-        unstable at a wheel."""
+        unstable at a wheel. ``largest``: the largest gain bound of the wheels where the caller
+        has it (the fused track step computes it, :mod:`railti.model.run.track_step`; the same
+        formula to rounding), else None."""
+        if largest is not None and largest <= GAIN_CHECK:
+            self.max_bound = max(self.max_bound, largest)
+            return None
         sim = self.sim
         detail = sim.contact.last
         if detail.argument is None:

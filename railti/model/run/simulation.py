@@ -766,7 +766,7 @@ class Simulation:
                     if not sampled:
                         for model, loads in zip(self.tracks, self.rail_point_loads(kin, forces)):
                             model.step(dt, loads)
-                    corrected = interface.after_track_step(k, t, kin, forces)
+                    corrected = interface.after_track_step(k, t, kin, forces, fused.bound if sampled else None)
                     for model, centre in zip(self.tracks, self._group_centres(t)):
                         if model.advance_to(centre):
                             sampled = False

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from railti.kernels.track_step import CONTACT, NOT_FINITE, PARAMS, TrackStep
+
 
 def unsupported(sim) -> str | None:
     """Why the fused path cannot take ``sim``'s track windows (None: it can)."""
@@ -45,14 +47,14 @@ class FusedTrack:
         self.sim = sim
         self._tracks = None       # the list of windows the buffers are bound to
         self._kernel = None
+        self._interface = None    # the Interface whose gain-bound factors the buffers hold
         self.steps = 0            # steps taken by the launch
         self.published = 0        # ... whose sample was the rails' state
+        self.bound = None         # the last step's largest interface gain bound (None: not computed)
 
     def _bind(self) -> None:
         """Buffers and the launch for the simulation's present windows (new after each
         ``initial_state``): their states become the rows of one array."""
-        from railti.kernels.track_step import TrackStep
-
         sim = self.sim
         tracks, dt = sim.tracks, sim.dt
         for m in tracks:
@@ -69,8 +71,10 @@ class FusedTrack:
                   "length": mesh.length, "head_height": sim.scenario.track.params.rail.head_height,
                   "rail_origin": sim.wheel_track.rail_origin}
         dofs, coeffs = mesh._row_tables((0, 1, 2, 3))
+        nodes = sim.table.argument
         self._kernel = TrackStep(state, first.matrices.M, first.matrices.C, lu.perm, lu.factor, lu.inverse, dofs,
-                                 coeffs, np.asarray(sim.groups), params)
+                                 coeffs, np.asarray(sim.groups), params, nodes[1:-1], np.zeros((nodes.size - 1, 2)))
+        self._interface = None
         self._tracks = tracks
 
     def step(self, kin, forces) -> bool:
@@ -90,8 +94,22 @@ class FusedTrack:
         wheels[..., 3] = forces.point[..., 1]
         disp = sim.rails.disp
         wheels[..., 4] = 0.0 if disp is None else disp[..., 1]
+        interface, detail = sim.interface, sim.contact.last
+        bounded = interface is not None and detail is not None and detail.argument is not None
+        if bounded:
+            if interface is not self._interface:      # a new run: its factors of the bound
+                g.params[PARAMS.g_zz], g.params[PARAMS.g_yy] = interface._largest_compliance(g.lam)
+                g.allowed[...] = interface._allowed
+                self._interface = interface
+            c = g.contact
+            c[..., CONTACT.in_contact] = detail.in_contact
+            c[..., CONTACT.normal] = detail.normal
+            c[..., CONTACT.approach] = detail.approach
+            c[..., CONTACT.argument] = detail.argument
         if not g():
+            self.bound = None
             return False
+        self.bound = float(g.bound[0]) if bounded and g.bound[0] < NOT_FINITE else None
         dt = sim.dt
         for m in self._tracks:
             m.time += dt
