@@ -1,36 +1,45 @@
 """The flexible track's part of a run's time step, for all track windows in one serial launch.
 
 What :meth:`railti.model.track.dynamics.TrackModel.step` (with the loads of
-``Simulation.rail_point_loads``) and ``TrackModel.rail_top_unchecked`` (the run's rail
-sampling) compute with ≈ 60 NumPy/SciPy/LAPACK calls per step for two windows, term by term:
+``Simulation.rail_point_loads``), ``TrackModel.rail_top_unchecked`` (the run's rail sampling)
+and ``Interface.gain_bound`` (:mod:`railti.model.run.coupling`) compute with ≈ 70 NumPy,
+SciPy and LAPACK calls per step for two windows:
 
+0. the largest interface gain bound of the wheels, k (G_zz + G_yy allowed[interval, wheel]),
+   k = 1.5 N / max(δ, 1e-12) in contact (else 0), the interval found as ``np.searchsorted``
+   finds it (:data:`NOT_FINITE` where a wheel's contact input is not finite);
 1. per wheel, the load on its rail (the force of the wheel on the rail, −F, and the moment
    about the rail's roll axis, (y_c − y_axis) (−F_z) − h (−F_y), y_axis = s · rail_origin + the
    rail's lateral displacement sampled at the step's start, h the head height; a wheel whose
    force is exactly zero carries none), shared to its element's DOFs by the shape functions
    (weights [1, ξ, ξ², ξ³] · coefficients), summed into a load vector in the solver's row
    order, wheel by wheel;
-2. per window, the Newmark right-hand side: the history matrix (CSR, rows in the solver's
-   order) times the state [u, v, a], plus the load vector;
-3. the banded Cholesky solve U^T U x = b (U upper, half bandwidth kd: LAPACK's dpbtrs);
-   per row the older terms summed in two chains and the newest one last, times the
-   diagonal's reciprocal (the rows' dependency chain is the kernel's critical path);
+2. per window, the Newmark right-hand side, the history written as M (a0 u + a2 v + a) +
+   C (a1 u + v) (the reference's [a0 M + a1 C, a2 M + C, M] · [u, v, a] regrouped: 4.9k
+   products instead of 13.4k for the default window), M and C on their common pattern in
+   the solver's row order (padded rows), plus the load vector;
+3. the banded Cholesky solve U^T U x = b (U upper, half bandwidth kd: LAPACK's dpbtrs), over
+   rows padded to kd terms, times the diagonal's reciprocal; two windows side by side (their
+   dependency chains interleave: the solve is latency-bound);
 4. Newmark's update of u, v, a, in the reference's order of operations;
-   (steps 2–4 take two windows side by side: their chains interleave)
 5. per wheel, the rail top's displacement, velocity and acceleration (vertical; lateral minus
    h times roll) at its position, with the new state.
 
-The results agree with the reference to rounding, not to the bit (LAPACK's and BLAS's own
-orders of summation, and the compiler's fused multiply–adds: docs/DESIGN.md §4); the tests
+The results agree with the reference to rounding, not to the bit (other orders of
+summation, the regrouped history, and the compiler's fast math: docs/DESIGN.md §4); the tests
 say by how much. Every input of a wheel is checked first: a position outside its window (local
 x within [0, L]) or a value that is not finite sets ``flag[0]`` = 1 and the launch changes
 nothing (the caller then takes the reference path, which raises its error).
 
-Arrays: packed into three (a launch costs ≈ 0.45 µs per array argument): ``state`` (W · 3n,)
+Arrays: packed into four (a launch costs ≈ 0.45 µs per array argument): ``state`` (W · 3n,)
 the W windows' [u, v, a] (n DOFs each), ``fixed`` (f64) and ``index`` (i32) the shared
 matrices, tables and parameters, ``work`` (f64) the per-step inputs, outputs and work
 vectors; the offsets of every part in ``index``'s head (:data:`HEAD`). :class:`TrackStep`
-packs them and gives the parts as NumPy views.
+packs them and gives the parts as NumPy views. The loops are plain (not unrolled; windows
+side by side only in the solve, which saved ≈ 20 % of the launch): measured at load ≈ 10 on
+the 2 cores, the kernel compiles in 9–11 s from an empty cache and loads from it in 4.3–4.9 s
+(one window at a time: 6.7–7.0 s and 3.2–3.4 s; unrolled or fully paired variants compiled
+longer still and ran at most 1.4× faster).
 """
 
 import numpy as np  # no "from __future__ import annotations": Taichi reads the annotations
@@ -109,8 +118,8 @@ def _loads(w, fixed: ti.template(), index: ti.template(), work: ti.template()):
 
 
 @ti.func
-def _newmark(w, state: ti.template(), fixed: ti.template(), index: ti.template(), work: ti.template()):
-    """Steps 2–4 for window w."""
+def _history(w, state: ti.template(), fixed: ti.template(), index: ti.template(), work: ti.template()):
+    """Step 2 for window w."""
     n, kd, width = index[HEAD.n], index[HEAD.kd], index[HEAD.width]
     ell, mass, damp = index[HEAD.ell], index[HEAD.mass], index[HEAD.damping]
     s0, r0 = w * 3 * n, w * n
@@ -131,24 +140,49 @@ def _newmark(w, state: ti.template(), fixed: ti.template(), index: ti.template()
             sc += fixed[damp + r * width + k] * work[q + col + 1]
         work[rhs + r] = (sm + sc) + work[load + r]
         work[load + r] = 0.0
-    # 3. U^T y = b, then U z = y (x padded by kd zeros at both ends: every row has kd terms)
+
+
+@ti.func
+def _solve_pair(w0, w1, fixed: ti.template(), index: ti.template(), work: ti.template()):
+    """Step 3 for windows w0 and w1 side by side (their chains interleave; w1 = w0 for an odd
+    last window: each row is read before it is written, so it comes out the same):
+    U^T y = b, then U z = y, x padded by kd zeros at both ends (every row has kd terms)."""
+    n, kd = index[HEAD.n], index[HEAD.kd]
     lower, upper, recip = index[HEAD.lower], index[HEAD.upper], index[HEAD.recip]
-    x = index[HEAD.x] + w * (n + 2 * kd) + kd       # x_i = work[x + i], i ∈ [−kd, n + kd)
+    b0, b1 = index[HEAD.rhs] + w0 * n, index[HEAD.rhs] + w1 * n
+    x0 = index[HEAD.x] + w0 * (n + 2 * kd) + kd    # x_i = work[x0 + i], i ∈ [−kd, n + kd)
+    x1 = index[HEAD.x] + w1 * (n + 2 * kd) + kd
     for j in range(n):
         row = lower + j * (kd + 1)                    # + m: U[j − kd + m, j]
-        t = work[rhs + j]
+        t0, t1 = work[b0 + j], work[b1 + j]
         for m in range(kd):
-            t -= fixed[row + m] * work[x + j - kd + m]
-        work[x + j] = t * fixed[recip + j]
+            f = fixed[row + m]
+            t0 -= f * work[x0 + j - kd + m]
+            t1 -= f * work[x1 + j - kd + m]
+        work[x0 + j] = t0 * fixed[recip + j]
+        work[x1 + j] = t1 * fixed[recip + j]
     for jj in range(n):
         i = n - 1 - jj
         row = upper + i * (kd + 1)                    # + m: U[i, i + m]
-        t = work[x + i]
+        t0, t1 = work[x0 + i], work[x1 + i]
         for mm in range(kd):
             m = kd - mm                               # the farthest first
-            t -= fixed[row + m] * work[x + i + m]
-        work[x + i] = t * fixed[recip + i]
-    # 4. Newmark's update (β = ¼, γ = ½) in the reference's order of operations
+            f = fixed[row + m]
+            t0 -= f * work[x0 + i + m]
+            t1 -= f * work[x1 + i + m]
+        work[x0 + i] = t0 * fixed[recip + i]
+        work[x1 + i] = t1 * fixed[recip + i]
+
+
+@ti.func
+def _update(w, state: ti.template(), fixed: ti.template(), index: ti.template(), work: ti.template()):
+    """Step 4 for window w."""
+    n, kd = index[HEAD.n], index[HEAD.kd]
+    s0 = w * 3 * n
+    p0 = index[HEAD.params]
+    c0, c2, half_dt = fixed[p0 + PARAMS.a0], fixed[p0 + PARAMS.a2], fixed[p0 + PARAMS.half_dt]
+    # Newmark's update (β = ¼, γ = ½) in the reference's order of operations
+    x = index[HEAD.x] + w * (n + 2 * kd) + kd
     inverse = index[HEAD.inverse]
     for d in range(n):
         un = work[x + index[inverse + d]]
@@ -234,9 +268,14 @@ def _track_step(state: ti.types.ndarray(dtype=ti.f64, ndim=1), fixed: ti.types.n
         work[index[HEAD.flag]] = ti.cast(bad, ti.f64)
         _gain_bound(fixed, index, work)
         if bad == 0:
-            for w in range(index[HEAD.windows]):
+            W = index[HEAD.windows]
+            for w in range(W):
                 _loads(w, fixed, index, work)
-                _newmark(w, state, fixed, index, work)
+                _history(w, state, fixed, index, work)
+            for p in range((W + 1) // 2):
+                _solve_pair(2 * p, ti.min(2 * p + 1, W - 1), fixed, index, work)
+            for w in range(W):
+                _update(w, state, fixed, index, work)
             _sample(state, fixed, index, work)
 
 
@@ -250,9 +289,12 @@ class TrackStep:
     = U[i, j]) in that order; ``inverse`` (n,) natural DOF → solver row; ``dofs``
     (2, elements, 4, 4) and ``coeffs`` (4, 16) the point table (natural DOFs and the shape
     functions' coefficients, rows axial, lateral, vertical, roll); ``group`` (nw,) each
-    wheelset's window; ``params`` {name: value} the :data:`PARAMS`. Per step, write the views
-    ``origin`` (W,) [m], ``wheels`` (nw, 2, len(WHEEL)), ``lam`` (nw,) [m], call, read
-    ``sample`` (3, nw, 2, 2)."""
+    wheelset's window; ``params`` {name: value} the :data:`PARAMS` (absent ones 0; ``params``
+    and ``allowed`` are also views, for the gain bound's factors); ``nodes`` the contact
+    table's inner nodes (m,) and ``allowed`` (m + 1, 2) per table interval and wheel the
+    bound's factor of G_yy. Per step, write the views ``origin`` (W,) [m], ``wheels`` (nw, 2,
+    len(WHEEL)), ``lam`` (nw,) [m], ``contact`` (nw, 2, len(CONTACT)), call, read ``sample``
+    (3, nw, 2, 2) and ``bound`` (1,)."""
 
     def __init__(self, state, mass, damping, perm, band, inverse, dofs, coeffs, group, params: dict,
                  nodes, allowed):
