@@ -2,16 +2,18 @@
 
 Per step, :class:`~railti.model.run.simulation.Simulation` loads each window with its
 wheels' contact forces (``rail_point_loads``), advances it by one Newmark step
-(:meth:`~railti.model.track.dynamics.TrackModel.step`) and, after the window's advance to its
-bogie, samples the rails at the wheels for the next step
-(:meth:`~railti.model.run.simulation.RailState.sample`): ≈ 60 NumPy, SciPy and LAPACK calls
-for two windows. :class:`FusedTrack` does the loads, the Newmark steps of all windows and the
-sampling in one launch of :mod:`railti.kernels.track_step` on fixed buffers (the windows'
-states become rows of one array; their own methods keep working on them), the same formulas
-to rounding. The sample is taken before the window's advance and the interface's check of
-the step (:mod:`railti.model.run.coupling`), and used only where neither changed the state:
-a step whose window moves by a bay (once in ≈ 200 steps at 30 m/s) or that the implicit
-coupling corrects is sampled by the reference path after them.
+(:meth:`~railti.model.track.dynamics.TrackModel.step`), checks the wheel–rail interface's gain
+bound (:meth:`~railti.model.run.coupling.Interface.after_track_step`) and, after the window's
+advance to its bogie, samples the rails at the wheels for the next step
+(:meth:`~railti.model.run.simulation.RailState.sample`): ≈ 70 NumPy, SciPy and LAPACK calls
+for two windows. :class:`FusedTrack` does the loads, the Newmark steps of all windows, the
+sampling and the gain bound in one launch of :mod:`railti.kernels.track_step` on fixed
+buffers (the windows' states become rows of one array; their own methods keep working on
+them), the same formulas to rounding. The sample is taken before the window's advance and
+the interface's check of the step, and used only where neither changed the state: a step
+whose window moves by a bay (once in ≈ 200 steps at 30 m/s) or that the implicit coupling
+corrects is sampled by the reference path after them. The interface takes the bound and
+computes nothing more unless it exceeds its threshold.
 
 Where it does not apply (:func:`unsupported`: windows that do not share one banded
 factorisation, the SuperLU solver of the benchmark) or a step's inputs are not finite or
