@@ -110,8 +110,20 @@ def _step_inputs(sim, y):
     return kin, sim.contact.evaluate(kin)
 
 
-def test_one_step_equals_the_track_models_step_and_sampling(tangent):
+@pytest.mark.parametrize("dt", [None, 5e-5])
+def test_one_step_equals_the_track_models_step_and_sampling(tangent, dt):
+    # dt: the run's time step changed between runs (tests/test_curve_convergence.py does),
+    # which the launch takes up with the windows' new factorisation
     sim, y0 = tangent
+    saved_dt = sim.dt
+    sim.dt = dt or saved_dt
+    try:
+        _one_step(sim, y0)
+    finally:
+        sim.dt = saved_dt
+
+
+def _one_step(sim, y0):
     kin, forces = _step_inputs(sim, y0)
     before = [m.state.copy() for m in sim.tracks]
     fused = sim.fused_track_step()

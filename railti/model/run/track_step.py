@@ -47,7 +47,8 @@ class FusedTrack:
 
     def __init__(self, sim):
         self.sim = sim
-        self._tracks = None       # the list of windows the buffers are bound to
+        self._tracks = None       # the list of windows the buffers are bound to ...
+        self._dt = None           # ... and the time step [s] of their factorisation
         self._kernel = None
         self._interface = None    # the Interface whose gain-bound factors the buffers hold
         self.steps = 0            # steps taken by the launch
@@ -56,7 +57,7 @@ class FusedTrack:
 
     def _bind(self) -> None:
         """Buffers and the launch for the simulation's present windows (new after each
-        ``initial_state``): their states become the rows of one array."""
+        ``initial_state``) and time step: their states become the rows of one array."""
         sim = self.sim
         tracks, dt = sim.tracks, sim.dt
         for m in tracks:
@@ -77,7 +78,7 @@ class FusedTrack:
         self._kernel = TrackStep(state, first.matrices.M, first.matrices.C, lu.perm, lu.factor, lu.inverse, dofs,
                                  coeffs, np.asarray(sim.groups), params, nodes[1:-1], np.zeros((nodes.size - 1, 2)))
         self._interface = None
-        self._tracks = tracks
+        self._tracks, self._dt = tracks, dt
 
     def step(self, kin, forces) -> bool:
         """The windows' Newmark steps under ``forces`` (the end-of-step contact at ``kin``) and
@@ -85,7 +86,7 @@ class FusedTrack:
         are not finite or a wheel is outside its window (nothing changed: take the reference
         path)."""
         sim = self.sim
-        if sim.tracks is not self._tracks:
+        if sim.tracks is not self._tracks or sim.dt != self._dt:
             self._bind()
         g = self._kernel
         for w, m in enumerate(self._tracks):
