@@ -359,18 +359,25 @@ def _newton_euler(buf: ti.template()):
         _put_vec(buf, out + 6 * n + 6 * i + 3, Omega_dot)
 
 
+@ti.func
+def rhs_of(buf: ti.template()):
+    """The whole right-hand side of the packed vehicle ``buf`` (the body of the kernel
+    :func:`_vehicle_rhs`; also the last task of :mod:`railti.kernels.run_stage`)."""
+    buf[H_ERROR] = 0.0
+    _poses(buf)
+    _bushings(buf)
+    _dampers(buf)
+    if buf[H_HAS_CONTACT] > 0.5:
+        _contact(buf)
+    _longitudinal(buf)
+    _newton_euler(buf)
+
+
 @ti.kernel
 def _vehicle_rhs(buf: ti.types.ndarray(dtype=ti.f64, ndim=1)):
     ti.loop_config(serialize=True)
     for _ in range(1):
-        buf[H_ERROR] = 0.0
-        _poses(buf)
-        _bushings(buf)
-        _dampers(buf)
-        if buf[H_HAS_CONTACT] > 0.5:
-            _contact(buf)
-        _longitudinal(buf)
-        _newton_euler(buf)
+        rhs_of(buf)
 
 
 @ti.kernel

@@ -79,6 +79,7 @@ from railti.model.run.patches import run_patches
 from railti.model.track.irregularities import IRREGULARITY_SPACING
 from railti.model.materials import ContactMaterial, Material
 from railti.model.run.coupling import RAIL_OF_WHEEL, Interface
+from railti.model.run.fused_stage import FusedStage, fused_rhs
 from railti.model.run.evaluation import flange_angle, nadal_limit, y_over_q
 from railti.model.run.observer import Observer, as_observer
 from railti.model.vehicle.reference_frame import CircularPath, GeometryPath
@@ -470,6 +471,7 @@ class Simulation:
         # end-of-step forces to be re-evaluable: not with exact contact on a wheelset
         self.implicit_coupling = scenario.track.flexible.coupling == "implicit" and not c.exact_wheelsets
         self.interface = None          # the last run's railti.model.run.coupling.Interface
+        self.fused_stages = True       # False: the RK4 stages by the general path (railti.model.run.fused_stage)
         self._flange_angle = flange_angle(scenario.wheel_profile)
         self._y_wheel = np.ascontiguousarray(self.table.patches[..., _Y_WHEEL])    # (n, 2, P) [m]
         self._build_seconds = self.setup_seconds = time.perf_counter() - t0
@@ -707,7 +709,8 @@ class Simulation:
         contact, rails = self.contact, self.rails
         contact.times = type(contact.times)()
         rails.seconds = 0.0
-        f = veh.rhs(contact)
+        # the RK4 stages in two launches each where the fused path takes the model (the same numbers)
+        f = (self.fused_stages and fused_rhs(self)) or veh.rhs(contact)
         interface = self.interface = Interface(self, implicit=self.implicit_coupling)
         from railti.model.run.collector import EvaluationCollector
 
@@ -738,8 +741,7 @@ class Simulation:
                 if not np.all(np.isfinite(y)):
                     raise SolverError(f"step {k} (t = {t:.6g} s): the vehicle state is not finite; "
                                       "the time step is probably above the stability limit", iterations=k)
-                kin = veh.wheelset_kinematics(t, y)
-                forces = self._end_of_step(kin, k)
+                kin, forces = self._end_of_step_at(t, y, k, f)
                 b = time.perf_counter()
                 t_vehicle += (b - a) - (_contact_seconds(contact) - c0)
                 self._check_table(k, t, contact)
@@ -767,7 +769,7 @@ class Simulation:
         t_evaluation = time.perf_counter() - e0
         wall = time.perf_counter() - wall0
         ct = contact.times
-        stages = {"geometry": ct.geometry, "normal": ct.normal, "tangential": ct.tangential,
+        stages = {"geometry": ct.geometry, "normal": ct.normal, "tangential": ct.tangential, "stages": ct.fused,
                   "vehicle": t_vehicle, "track": t_track + rails.seconds, "output": t_output,
                   "evaluation": t_evaluation}
         summary = stats.summary(k, k * dt, k * dt * veh.speed, wall, stages)
@@ -796,6 +798,14 @@ class Simulation:
         contact model's once-per-step evaluation where there is one, else the table's."""
         evaluate_step = getattr(self.contact, "evaluate_step", None)
         return self.contact.evaluate(kin) if evaluate_step is None else evaluate_step(kin, k)
+
+    def _end_of_step_at(self, t: float, y: np.ndarray, k: int, f) -> tuple[WheelsetKinematics, ContactForces]:
+        """(the wheelsets' kinematics at (t, y), :meth:`_end_of_step` of them); by the fused
+        stages' launches where ``f`` is theirs (railti.model.run.fused_stage: the same numbers)."""
+        if isinstance(f, FusedStage):
+            return f.end_of_step(t, y)
+        kin = self.vehicle.wheelset_kinematics(t, y)
+        return kin, self._end_of_step(kin, k)
 
     def _check_table(self, k: int, t: float, contact: TabulatedContact) -> None:
         d = contact.last
@@ -849,7 +859,7 @@ class Simulation:
 
 def _contact_seconds(contact: TabulatedContact) -> float:
     t = contact.times
-    return t.geometry + t.normal + t.tangential
+    return t.geometry + t.normal + t.tangential + t.fused
 
 
 class _Stats:

@@ -588,12 +588,15 @@ class ContactDetail:
 
 @dataclass
 class StageTimes:
-    """Accumulated wall time [s] of the contact stages."""
+    """Accumulated wall time [s] of the contact stages; ``fused``: of the RK4 stages that
+    evaluated the contact within the vehicle's right-hand side in one launch
+    (:mod:`railti.model.run.fused_stage`: kinematics, rails, contact and ẏ together)."""
 
     geometry: float = 0.0
     normal: float = 0.0
     tangential: float = 0.0
     calls: int = 0
+    fused: float = 0.0
 
 
 def _fused_fastsim(chosen, material: ContactMaterial, friction: Friction) -> dict | None:
@@ -622,6 +625,7 @@ def _fused_fastsim(chosen, material: ContactMaterial, friction: Friction) -> dic
 SUPPORT_MARGIN = 1.0
 _S3 = WHEEL_SIGNS[None, :, None]               # wheel sign s per (wheelset, wheel, patch)
 _WHEEL_INDEX = np.arange(2)
+_IN_BUFFERS = ("the last evaluation is in the kernels' buffers",)    # TabulatedContact._pending of a fused stage
 _CROSS_A = np.array([1, 2, 0, 2, 0, 1])         # a × b = a[A] b[B] over the first three minus the last
 _CROSS_B = np.array([2, 0, 1, 1, 2, 0])
 
@@ -722,6 +726,9 @@ class TabulatedContact:
         intermediate Runge–Kutta stages never are; :meth:`evaluate` keeps it in its buffers
         until the next evaluation starts, so after an evaluation that raised it is None
         unless it was asked for before)."""
+        if self._last is None and self._pending is _IN_BUFFERS:       # a fused stage's (stage_done)
+            self._pending = (*self._wheel_forces(self._sums.out, self._sums.pick, self._kernel.approach > 0.0),
+                             None, None, (None, None), None)
         if self._last is None and self._pending is not None:
             forces, pick, pk, approach, (shift, argument), power = self._pending
             if pk is None:          # the kernels' buffers, still those of the last evaluation
@@ -804,7 +811,8 @@ class TabulatedContact:
         nw = pos.shape[0]
         if N_PATCHES != 2:          # the per-wheel sums' kernel sums two patch slots per wheel
             return self.evaluate_reference(kin)
-        if self._last is None and self._pending is not None and self._pending[2] is None:
+        if self._last is None and self._pending is not None and (self._pending is _IN_BUFFERS
+                                                                  or self._pending[2] is None):
             self._pending = None    # the buffers are about to change: a detail not asked for is gone
         g = self._kernel
         if g is None or g.wheels.shape[0] != nw or self._sums.pk is not g.pk:
@@ -862,6 +870,47 @@ class TabulatedContact:
         self._pending = (forces, pick, None, None, (None, None), None)     # the detail from the buffers, if asked for
         self._last = None
         self._count(t0, t1, t2, t3)
+        return forces
+
+    def stage_buffers(self, nw: int) -> tuple | None:
+        """The buffers of the one-launch evaluation (:meth:`evaluate`'s ``whole`` path) for nw
+        wheelsets, built if needed, in the order of :mod:`railti.kernels.run_stage` (table,
+        wheels, patches, pk, approach, trig, sums, pick, power, work, kalker, settings), and the
+        view the wheels' angular velocity (nw, 3) is written to; None where that path cannot
+        take this model (another theory or FASTSIM option, a friction law, wheel
+        out-of-roundness, a rail irregularity without its support, :attr:`fused` off): the
+        fused RK4 stage (:mod:`railti.model.run.fused_stage`) then leaves the stage to the
+        general path. Valid until the kernels are rebuilt (compare ``_kernel``)."""
+        from railti.kernels.table_fastsim import _evaluate
+
+        if not self.fused or self._fastsim is None or N_PATCHES != 2 or self.wheel_irregularity is not None \
+                or (self.rail_irregularity is not None and self.rail_support is None):
+            return None
+        g = self._kernel
+        if g is None or g.wheels.shape[0] != nw or self._sums.pk is not g.pk:
+            g = self._build_kernels(nw)
+        fused = self._fused
+        if fused is None or fused._whole is None or fused._whole.kernel is not _evaluate:
+            return None
+        s = self._sums
+        arrays = (g.table, g.wheels, g.patches, s.pk, s.approach, s.trig, s.out, s.pick, self._power, fused.work,
+                  fused.kalker, fused.settings)
+        return arrays, self._inputs[2]
+
+    def stage_done(self, seconds: float) -> None:
+        """Book a fused RK4 stage's evaluation (its buffers hold it): ``times`` (``fused``,
+        ``calls``) and :attr:`last` (built from the buffers when asked for)."""
+        self._pending, self._last = _IN_BUFFERS, None
+        self.times.fused += seconds
+        self.times.calls += 1
+
+    def forces_done(self, seconds: float) -> ContactForces:
+        """The ContactForces of an evaluation the fused path made in the buffers (the end of a
+        step), booked as :meth:`evaluate` books its own (``times.fused``, ``calls``, :attr:`last`)."""
+        forces, pick = self._wheel_forces(self._sums.out, self._sums.pick, self._kernel.approach > 0.0)
+        self._pending, self._last = (forces, pick, None, None, (None, None), None), None
+        self.times.fused += seconds
+        self.times.calls += 1
         return forces
 
     def _clear_of_surfaces(self, kin: WheelsetKinematics) -> bool:
