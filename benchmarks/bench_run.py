@@ -8,10 +8,13 @@ Reported per configuration: wall time per step, wall time per simulated second (
 time) and the split of wall time per step by stage [µs] (geometry, normal, tangential, vehicle,
 track, output), with the machine's load average (the timings scale with it on a shared machine).
 
-Configurations: Hertz + FASTSIM (the default), the same with the table contact's path before
-its one-launch kernels (TabulatedContact.fused = False: the Python FASTSIM batch and separate
-launches, the same numbers; the two alternated three times in this process, the fastest by CPU
-time kept), Hertz + Kalker linear (no FASTSIM launch), Hertz + FASTSIM on rigid track (no FE
+Configurations: Hertz + FASTSIM (the default: its RK4 stages fused, railti.model.run.fused_stage),
+the same with its RK4 stages by the general path (Simulation.fused_stages = False: Vehicle.rhs
+with TabulatedContact.evaluate, the same numbers), the same with the table contact's path before
+its one-launch kernels as well (TabulatedContact.fused = False: the Python FASTSIM batch and
+separate launches, the same numbers; the three alternated three times in this process, the
+fastest by CPU time kept; ``--stages-only`` stops after them), the stage "stages" the wall
+time of the fused RK4 stages and ends of steps (kinematics, rails, contact, right-hand side), Hertz + Kalker linear (no FASTSIM launch), Hertz + FASTSIM on rigid track (no FE
 windows). Each row gives the wall and the CPU time per step (the CPU time is what a loaded
 machine inflates least). Baseline, in the same process: the contact
 of railti.model.wheel_rail.forces.solve_wheelset (the compiled contact search, tested against
@@ -35,7 +38,7 @@ default 1000, twice and keeps the faster by CPU time), so both see the same mach
 the table gives each tree's median by CPU time and the ratio. The two trees cannot share one
 process (one railti package per interpreter, one Taichi runtime).
 
-Usage: python benchmarks/bench_run.py [--quick] [--exact-only]
+Usage: python benchmarks/bench_run.py [--quick] [--exact-only] [--stages-only]
        python benchmarks/bench_run.py --against DIR [--steps N] [--rounds R] [--coupling staggered]
 """
 
@@ -67,13 +70,16 @@ def scenario(tangential: str = "fastsim", flexible: bool = True, exact: tuple[in
     return replace(sc, contact=contact, track=track)
 
 
-def prepared(sc, fused: bool = True):
+def prepared(sc, fused: bool = True, stages: bool = True):
     """(Simulation, y0, set-up wall time [s]) of scenario ``sc``, warmed up (JIT and caches);
     ``fused`` False: the table contact's path before its one-launch kernels (the Python FASTSIM
-    batch and separate launches: the same numbers, TabulatedContact.fused)."""
+    batch and separate launches: the same numbers, TabulatedContact.fused); ``stages`` False:
+    the RK4 stages by the general path (Vehicle.rhs with TabulatedContact.evaluate, the same
+    numbers: Simulation.fused_stages, railti.model.run.fused_stage)."""
     t0 = time.perf_counter()
     sim = Simulation(sc)
     sim.contact.fused = fused
+    sim.fused_stages = stages
     y0 = sim.initial_state()
     sim.check_step(y0)
     setup = time.perf_counter() - t0
@@ -175,7 +181,7 @@ def bench_element_sizes(sizes=(2e-4, 5e-4, 1e-3)) -> list[dict]:
     return out
 
 
-STAGES = ("geometry", "normal", "tangential", "vehicle", "track", "output")
+STAGES = ("geometry", "normal", "tangential", "stages", "vehicle", "track", "output")
 
 
 def _option(name: str, default: str) -> str:
@@ -191,7 +197,7 @@ def step_child(steps: int, coupling: str) -> dict:
     ready = prepared(sc)
     row = bench_config("default", sc, steps, rounds=2, ready=ready)
     return {"cpu_us_per_step": row["cpu_us_per_step"], "us_per_step": row["us_per_step"],
-            "stages_us": {k: row["stages_s"][k] / steps * 1e6 for k in STAGES}}
+            "stages_us": {k: row["stages_s"].get(k, 0.0) / steps * 1e6 for k in STAGES}}
 
 
 def against(other: str) -> None:
@@ -248,28 +254,44 @@ def main() -> None:
     if exact_only:
         rows = [bench_config("hertz+fastsim, flexible track (default)", scenario(), exact_steps)]
     else:
-        # the default and its path before the one-launch kernels, alternated in this process
-        ready = {fused: prepared(scenario(), fused) for fused in (True, False)}
-        pairs = {True: [], False: []}
+        # the default, its RK4 stages by the general path and its table contact before the
+        # one-launch kernels, alternated in this process (the fastest of 3 by CPU time each)
+        paths = {"hertz+fastsim, flexible track (default: fused RK4 stages)": (True, True),
+                 "the same, RK4 stages by the general path (Simulation.fused_stages = False)": (True, False),
+                 "the same, table contact without its one-launch kernels (before session 8)": (False, False)}
+        ready = {name: prepared(scenario(), *flags) for name, flags in paths.items()}
+        runs = {name: [] for name in paths}
         for r in range(3):
-            for fused in ((True, False) if r % 2 == 0 else (False, True)):
-                pairs[fused].append(bench_config("", scenario(), steps, ready=ready[fused]))
-        fastest = {fused: min(runs, key=lambda row: row["cpu_us_per_step"]) for fused, runs in pairs.items()}
-        fastest[True]["config"] = "hertz+fastsim, flexible track (default)"
-        fastest[False]["config"] = "the same, table contact without its one-launch kernels (before)"
-        rows = [fastest[True], fastest[False],
-                bench_config("hertz+linear, flexible track", scenario("linear"), steps),
-                bench_config("hertz+fastsim, rigid track", scenario(flexible=False), steps)]
+            for name in (list(paths) if r % 2 == 0 else list(paths)[::-1]):
+                runs[name].append(bench_config(name, scenario(), steps, ready=ready[name]))
+        rows = [min(rs, key=lambda row: row["cpu_us_per_step"]) for rs in runs.values()]
+        fused, general = rows[0]["cpu_us_per_step"], rows[1]["cpu_us_per_step"]
+        stage_part = [sum(r["stages_s"].get(k, 0.0) for k in ("geometry", "normal", "tangential", "stages", "vehicle"))
+                      / r["steps"] * 1e6 for r in rows[:2]]
+        print(f"CPU per step, fused RK4 stages / general path: {fused:.0f} / {general:.0f} µs = {fused / general:.3f}; "
+              f"wall of the RK4 part (geometry + tangential + stages + vehicle): {stage_part[0]:.0f} / "
+              f"{stage_part[1]:.0f} µs = {stage_part[0] / stage_part[1]:.3f}")
+        if "--stages-only" in sys.argv:
+            print_table(["configuration", "steps", "µs/step", "CPU µs/step", *(f"{k} µs" for k in STAGES)],
+                        [[r["config"], r["steps"], r["us_per_step"], r["cpu_us_per_step"],
+                          *(r["stages_s"].get(k, 0.0) / r["steps"] * 1e6 for k in STAGES)] for r in rows])
+            load = __import__("os").getloadavg()
+            print(f"load average (1, 5, 15 min): {', '.join(f'{v:.2f}' for v in load)}")
+            print(f"wrote {write_json('bench_run_stages', {'configs': rows, 'load_average': list(np.round(load, 2))})}")
+            return
+        if quick:
+            rows.append(bench_config("hertz+linear, flexible track", scenario("linear"), steps))
+        else:
+            rows += [bench_config("hertz+linear, flexible track", scenario("linear"), steps),
+                     bench_config("hertz+fastsim, rigid track", scenario(flexible=False), steps)]
     rows.append(bench_config(EXACT, scenario(exact=(0,)), exact_steps))
     per_step = (rows[0]["contact_evaluations"] - 1) / rows[0]["steps"]      # 4: three RK4 stages + the end
     base = bench_baseline(per_step)
     sizes = bench_element_sizes()
-    print_table(["configuration", "steps", "µs/step", "CPU µs/step", "wall time per simulated second", "geometry µs",
-                 "normal µs", "tangential µs", "vehicle µs", "track µs", "output µs", "set-up s"],
+    print_table(["configuration", "steps", "µs/step", "CPU µs/step", "wall time per simulated second",
+                 *(f"{k} µs" for k in STAGES), "set-up s"],
                 [[r["config"], r["steps"], r["us_per_step"], r["cpu_us_per_step"], r["wall_per_simulated_second"],
-                  *(r["stages_s"][k] / r["steps"] * 1e6
-                    for k in ("geometry", "normal", "tangential", "vehicle", "track", "output")),
-                  r["setup_s"]] for r in rows])
+                  *(r["stages_s"].get(k, 0.0) / r["steps"] * 1e6 for k in STAGES), r["setup_s"]] for r in rows])
     print(f"load average (1, 5, 15 min): {', '.join(f'{v:.2f}' for v in __import__('os').getloadavg())}")
     print()
     print_table(["contact evaluation of 8 wheels", "ms", "wall time per simulated second (contact only)"],

@@ -53,8 +53,8 @@ def test_short_run_writes_hdf5_rerun_and_one_json_object(finished_run, capsys):
     assert out["steps"] == 200 and out["error"] is None
     assert out["distance_m"] == pytest.approx(0.6)
     assert out["nadal_limit"] == pytest.approx((np.tan(np.radians(70)) - 0.3) / (1 + 0.3 * np.tan(np.radians(70))))
-    assert set(out["wall_time_by_stage_s"]) == {"geometry", "normal", "tangential", "vehicle", "track", "output",
-                                                 "evaluation"}
+    assert set(out["wall_time_by_stage_s"]) == {"geometry", "normal", "tangential", "stages", "vehicle", "track",
+                                                 "output", "evaluation"}
 
     with h5py.File(h5, "r") as f:
         assert f.attrs["input_toml"] == SCENARIO

@@ -35,8 +35,11 @@ ti = runtime()
 #: the stage's scalars: start + v t [m] of the wheelsets' stations, τ = t − t0 [s] and
 #: (0.25 τ) τ [s²] of the rails' predictor, 1.0 where the rails' state is given (has_rails),
 #: where the design irregularities are (irregular), where their rates are left out (static);
-#: the largest interval coordinate of the irregularities' table, V [m/s], 1/V
-STAGE = Columns(("station0", "tau", "accel", "has_rails", "irregular", "static", "last_u", "speed", "inv_speed"))
+#: the largest interval coordinate of the irregularities' table, V [m/s], 1/V; ``near``,
+#: written by the kernel: 1.0 where a wheelset's track distance λ lies within one of the
+#: intervals ``near`` (the rail irregularity's supports widened by a margin)
+STAGE = Columns(("station0", "tau", "accel", "has_rails", "irregular", "static", "last_u", "speed", "inv_speed",
+                 "near"))
 _E = ("dy_l", "dy_r", "dz_l", "dz_r", "vy_l", "vy_r", "vz_l", "vz_r")      # a pairs row's columns
 _R = ("zl", "yl", "zr", "yr")                                             # (2, 2) flat: wheel, (vertical, lateral)
 #: per wheelset: design x [m], the irregularities' spacing [m] (the divisor of each row),
@@ -52,7 +55,7 @@ _DISP, _VEL, _ACC, _TV, _CA, _D = RAIL.disp_zl, RAIL.vel_zl, RAIL.acc_zl, RAIL.t
 @ti.kernel
 def _stage_inputs(vbuf: ti.types.ndarray(dtype=ti.f64, ndim=1), wheels: ti.types.ndarray(dtype=ti.f64, ndim=3),
                   stage: ti.types.ndarray(dtype=ti.f64, ndim=1), rail: ti.types.ndarray(dtype=ti.f64, ndim=2),
-                  pairs: ti.types.ndarray(dtype=ti.f64, ndim=3)):
+                  pairs: ti.types.ndarray(dtype=ti.f64, ndim=3), near: ti.types.ndarray(dtype=ti.f64, ndim=2)):
     # the contact's inputs from the kinematics (ω: the caller's) and its header
     ti.loop_config(serialize=True)
     for i in range(rail.shape[0]):
@@ -73,6 +76,11 @@ def _stage_inputs(vbuf: ti.types.ndarray(dtype=ti.f64, ndim=1), wheels: ti.types
     ti.loop_config(serialize=True)
     for i in range(rail.shape[0]):
         rail[i, RAIL.u] = rail[i, RAIL.lam] / rail[i, RAIL.spacing]
+        if i == 0:
+            stage[STAGE.near] = 0.0
+        for s in range(near.shape[0]):
+            if not (rail[i, RAIL.lam] <= near[s, 0] or rail[i, RAIL.lam] >= near[s, 1]):
+                stage[STAGE.near] = 1.0
     ti.loop_config(serialize=True)
     for i in range(rail.shape[0]):
         u = ti.min(ti.max(rail[i, RAIL.u], 0.0), stage[STAGE.last_u])
@@ -126,10 +134,11 @@ class StageInputs:
     """The bound launch of :func:`_stage_inputs` on the vehicle's buffer ``vbuf``, the table
     contact's ``wheels`` and its own ``stage`` and ``rail`` (nw rows: ``design_x`` (nw,) [m]
     and the irregularities' ``spacing`` [m] written here; ``disp``, ``vel``, ``acc`` (nw, 2, 2)
-    its views of the rails' state, for the caller) and ``pairs``; ``rebind(pairs)`` takes a
+    its views of the rails' state, for the caller), ``pairs`` and ``near`` (k, 2) [m] the
+    intervals (lower, upper) of the flag ``near`` (finite: fast math; none: never near); ``rebind(pairs)`` takes a
     new irregularities' table (a new launch context). ``__call__()`` launches."""
 
-    def __init__(self, vbuf, wheels, design_x, spacing: float, pairs):
+    def __init__(self, vbuf, wheels, design_x, spacing: float, pairs, near=()):
         nw = int(np.size(design_x))
         self.vbuf, self.wheels = vbuf, wheels
         self.stage = np.zeros(len(STAGE))
@@ -137,12 +146,15 @@ class StageInputs:
         self.rail[:, RAIL.design_x] = design_x
         self.rail[:, RAIL.spacing] = spacing
         self.disp, self.vel, self.acc = (self.rail[:, o:o + 4].reshape(nw, 2, 2) for o in (_DISP, _VEL, _ACC))
+        near = np.asarray(near, dtype=np.float64).reshape(-1, 2)
+        self.near = np.ascontiguousarray(near if near.size else np.zeros((1, 2)))      # (0, 0): never near
         self.pairs = self.launch = None
         self.rebind(pairs)
 
     def rebind(self, pairs) -> None:
         self.pairs = np.ascontiguousarray(pairs, dtype=np.float64)
-        self.launch = BoundLaunch(_stage_inputs, self.vbuf, self.wheels, self.stage, self.rail, self.pairs)
+        self.launch = BoundLaunch(_stage_inputs, self.vbuf, self.wheels, self.stage, self.rail, self.pairs,
+                                  self.near)
 
     def __call__(self) -> None:
         self.launch()

@@ -39,7 +39,7 @@ import time
 import numpy as np
 
 from railti.model.vehicle.rigid_body import to_global
-from railti.model.wheel_rail.tabulated import WHEEL_OUT
+from railti.model.wheel_rail.tabulated import SUPPORT_MARGIN, WHEEL_OUT
 
 
 class FusedStage:
@@ -71,9 +71,14 @@ class FusedStage:
         arrays, self._omega_in = found
         rails, contact, rhs, S = self.rails, self.contact, self._rhs, self._S
         wheels, sums = arrays[1], arrays[6]
+        # a wheelset within SUPPORT_MARGIN of a corrugated section: its contacts (≤ cm from
+        # its centre) may be inside, the provider's test after the contact's launch decides
+        margin = SUPPORT_MARGIN
+        near = [] if contact.rail_irregularity is None else \
+            [(s0 - margin, s0 + length + margin) for s0, length in contact.rail_support]
         self._inputs = StageInputs(rhs.buffer, wheels, self._design_x,
                                    rails._spacing if rails.irregular else 1.0,
-                                   rails._pairs if rails.irregular else np.zeros((1, 2, 8)))
+                                   rails._pairs if rails.irregular else np.zeros((1, 2, 8)), near)
         self._pairs = rails._pairs if rails.irregular else None
         st = self._inputs.stage
         st[S.speed], st[S.inv_speed] = self.vehicle.speed, 1.0 / self.vehicle.speed
@@ -161,7 +166,8 @@ class FusedStage:
             inputs.acc[...] = rails.acc
         contact._pending = contact._last = None          # the buffers are about to change
         inputs()
-        return self._whole.evaluate(self.vehicle.speed) and not (self._surfaces and contact._surfaces_touched())
+        return self._whole.evaluate(self.vehicle.speed) and not (self._surfaces and st[S.near] != 0.0
+                                                                  and contact._surfaces_touched())
 
 
 def fused_rhs(sim) -> FusedStage | None:
