@@ -151,3 +151,20 @@ def test_the_general_path_is_kept_where_the_fused_launches_cannot_take_the_model
     sim = sim_of()
     sim.contact.fused = False                                                        # the contact's reference path
     assert fused_rhs(sim) is None
+
+
+def test_the_contact_details_two_slot_reductions_are_numpys():
+    # expected: NumPy's own reductions over the patch axis, which ContactDetail used before
+    from railti.model.wheel_rail.tabulated import _patch_max, _patch_sum
+
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        x = rng.normal(size=(4, 2, 2)) * 10.0 ** rng.integers(-8, 8, size=(4, 2, 2))
+        x[rng.random(x.shape) < 0.3] = 0.0
+        np.testing.assert_array_equal(_patch_max(x), x.max(axis=-1))
+        assert np.array_equal(np.signbit(_patch_max(x)), np.signbit(x.max(axis=-1)))
+        y = np.abs(x)                               # the sums' arguments are >= +0 (N / δ, powers)
+        np.testing.assert_array_equal(_patch_sum(y), y.sum(axis=-1))
+        assert np.array_equal(np.signbit(_patch_sum(y)), np.signbit(y.sum(axis=-1)))
+    z = rng.normal(size=(3, 5))
+    np.testing.assert_array_equal(_patch_sum(np.abs(z)), np.abs(z).sum(axis=-1))   # other slot counts: the reduction

@@ -630,6 +630,17 @@ _CROSS_A = np.array([1, 2, 0, 2, 0, 1])         # a × b = a[A] b[B] over the fi
 _CROSS_B = np.array([2, 0, 1, 1, 2, 0])
 
 
+def _patch_sum(x: np.ndarray) -> np.ndarray:
+    """x.sum(axis=-1) of non-negative patch values (no −0.0: the sign of a zero sum is the only
+    difference), as one addition for two patch slots (a reduction's call costs ≈ 3 µs)."""
+    return x[..., 0] + x[..., 1] if x.shape[-1] == 2 else x.sum(axis=-1)
+
+
+def _patch_max(x: np.ndarray) -> np.ndarray:
+    """x.max(axis=-1) (the same numbers), as one np.maximum for two patch slots."""
+    return np.maximum(x[..., 0], x[..., 1]) if x.shape[-1] == 2 else x.max(axis=-1)
+
+
 class TabulatedContact:
     """The table-based contact model; see the module docstring.
 
@@ -778,13 +789,13 @@ class TabulatedContact:
         in_contact = approach > 0.0
         depth = np.maximum(approach, 0.0)
         # equivalent approach 3N / (2 dN/dδ), dN_k/dδ_k = 3N_k / (2δ_k)
-        stiff = np.divide(normal, depth, out=np.zeros_like(normal), where=in_contact).sum(axis=-1)
+        stiff = _patch_sum(np.divide(normal, depth, out=np.zeros_like(normal), where=in_contact))
         any_on = forces.in_contact
-        eq = np.where(any_on, forces.normal / np.where(any_on, stiff, 1.0), approach.max(axis=-1))
+        eq = np.where(any_on, forces.normal / np.where(any_on, stiff, 1.0), _patch_max(approach))
         a, b = pk[..., R.a], pk[..., R.b]
         p0 = (1.5 / math.pi) * normal / np.where(in_contact, a * b, 1.0)
         return ContactDetail(
-            normal=forces.normal, approach=eq, a=pick[..., R.a], b=pick[..., R.b], p0=p0.max(axis=-1),
+            normal=forces.normal, approach=eq, a=pick[..., R.a], b=pick[..., R.b], p0=_patch_max(p0),
             contact_angle=pick[..., R.contact_angle], y_rail=pick[..., R.y_rail], in_contact=any_on,
             inside=inside, tangential=pick[..., _FORCES], patch_normal=normal, patch_approach=approach,
             patch_p0=p0, patch_contact_angle=gamma, patch_in_contact=in_contact,
