@@ -39,7 +39,7 @@ import time
 import numpy as np
 
 from railti.model.vehicle.rigid_body import to_global
-from railti.model.wheel_rail.tabulated import SUPPORT_MARGIN, WHEEL_OUT
+from railti.model.wheel_rail.tabulated import SUPPORT_MARGIN
 
 
 class FusedStage:
@@ -49,14 +49,14 @@ class FusedStage:
 
     def __init__(self, vehicle, contact, rails):
         from railti.kernels.stage_inputs import STAGE
-        from railti.kernels.vehicle_rhs import H_ERROR, H_EXTRA_TORQUE, H_HAS_CONTACT
+        from railti.kernels.vehicle_rhs import H_ERROR
 
         self.vehicle, self.contact, self.rails = vehicle, contact, rails
         self.general = vehicle.rhs(contact)
         self._rhs = vehicle._fast_rhs()
         self._spin, self._design_x = vehicle._wheelset_index()
         self._S = STAGE
-        self._slots = (H_ERROR, H_HAS_CONTACT, H_EXTRA_TORQUE)
+        self._error = H_ERROR
         self._kernel = None          # the contact's TableContact the launches were built on
         self.fallbacks = 0
 
@@ -86,9 +86,7 @@ class FusedStage:
         st[S.irregular] = 1.0 if rails.irregular else 0.0
         self._whole = contact._fused
         self._surfaces = contact.rail_irregularity is not None
-        # the wheels' force, moment, point in the sums' buffer and the vehicle's contact inputs
-        self._copies = tuple(zip(rhs._contact, (sums[..., WHEEL_OUT.span(a, b)] for a, b in
-                                                (("fx", "fz"), ("mx", "mz"), ("x", "z")))))
+        self._rhs_sums = rhs.with_sums(sums)          # ẏ with the wheels' forces from the sums' buffer
         # the kinematics' rotations R (nw, 3, 3) in a copy of its output, as the general path reads them
         self._kin = np.empty_like(rhs._kin)
         self._R = self._kin[:, 6:15].reshape(nw, 3, 3)
@@ -113,13 +111,8 @@ class FusedStage:
             self.fallbacks += 1
             return self.general(t, y)
         # 4. the vehicle
-        for view, value in self._copies:
-            view[...] = value
-        buf = rhs.buffer
-        error, has_contact, extra = self._slots
-        buf[has_contact], buf[extra] = 1.0, 0.0
-        rhs._launch()
-        if buf[error] != 0.0:
+        self._rhs_sums()
+        if rhs.buffer[self._error] != 0.0:
             self.fallbacks += 1
             return self.general(t, y)
         out = rhs._out.copy()
