@@ -563,9 +563,14 @@ class VehicleRhs:
         frame (15:18) and absolute (18:21) [m/s], absolute angular velocity (21:24) and the
         frame's (24:27) [rad/s] (:meth:`railti.model.vehicle.multibody.Vehicle.wheelset_kinematics`),
         for the state y and the frames (as in :meth:`__call__`). A fresh array."""
+        return self.kinematics_in_place(y, frames).copy()
+
+    def kinematics_in_place(self, y, frames) -> np.ndarray:
+        """:meth:`wheelset_kinematics` in the buffer: its (nw, KIN_STRIDE) view, overwritten
+        by the next call."""
         self._inputs(y, frames)
         angles = self._y.take(self._angle_index)
         np.cos(angles, out=self._kin_trig[:, 0:3])
         np.sin(angles, out=self._kin_trig[:, 3:6])
         self._launch_kinematics()
-        return self._kin.copy()
+        return self._kin

@@ -6,19 +6,20 @@ at each wheel (:meth:`railti.model.run.simulation.RailState.into`), the table co
 (:meth:`railti.model.wheel_rail.tabulated.TabulatedContact.evaluate`) and the vehicle's
 right-hand side. The general path spends most of a stage in Python around ≈ 50 µs of
 compiled work (about 60 NumPy calls and the objects between the steps). :class:`FusedStage`
-is the same f as four bound launches on the buffers of those steps with eight NumPy calls
-between them:
+is the same f as four bound launches on the buffers of those steps with about a dozen small
+NumPy calls between them (the state and the rails' state copied in, ω, ẏ copied out):
 
 1. the kinematics kernel (the cosines and sines of the angles NumPy's, as the general path
    takes them), then ω = R u_ω in NumPy (the general path's ``to_global``);
 2. the contact's inputs and the rails (:mod:`railti.kernels.stage_inputs`);
 3. the table contact's one-launch evaluation (:func:`railti.kernels.table_fastsim._evaluate`:
    look-up, Hertz, FASTSIM, the per-wheel sums);
-4. the wheels' forces copied into the vehicle's buffer and its right-hand side
-   (:mod:`railti.kernels.vehicle_rhs`).
+4. the vehicle's right-hand side, the wheels' forces copied from the sums into its buffer
+   first (:func:`railti.kernels.vehicle_rhs._vehicle_rhs_sums`).
 
 The launches are the general path's own kernels but the second, which does NumPy's
-operations one by one, so the numbers are the general path's to the bit
+operations one by one, and the fourth, the general kernel's body after a copy loop, so the
+numbers are the general path's to the bit
 (tests/test_fused_stage.py compares runs step by step). One launch for all of it was tried:
 its FASTSIM march, compiled within the larger kernel, rounded differently in the last bit.
 
@@ -99,12 +100,7 @@ class FusedStage:
         t0 = time.perf_counter()
         veh, rhs = self.vehicle, self._rhs
         # 1. kinematics (Vehicle.wheelset_kinematics), ω in NumPy
-        rhs._inputs(y, veh.frames(t))
-        angles = rhs._y.take(rhs._angle_index)
-        np.cos(angles, out=rhs._kin_trig[:, 0:3])
-        np.sin(angles, out=rhs._kin_trig[:, 3:6])
-        rhs._launch_kinematics()
-        self._kin[...] = rhs._kin
+        self._kin[...] = rhs.kinematics_in_place(y, veh.frames(t))
         self._omega_in[...] = to_global(self._R, np.take(y, self._spin))
         # 2., 3.: the contact
         if not self._contact(t):
