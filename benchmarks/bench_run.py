@@ -13,8 +13,10 @@ the same with its RK4 stages by the general path (Simulation.fused_stages = Fals
 with TabulatedContact.evaluate, the same numbers), the same with the table contact's path before
 its one-launch kernels as well (TabulatedContact.fused = False: the Python FASTSIM batch and
 separate launches, the same numbers; the three alternated three times in this process, the
-fastest by CPU time kept; ``--stages-only`` stops after them), the stage "stages" the wall
-time of the fused RK4 stages and ends of steps (kinematics, rails, contact, right-hand side), Hertz + Kalker linear (no FASTSIM launch), Hertz + FASTSIM on rigid track (no FE
+fastest by CPU time kept; ``--stages-only`` stops after them and one RK4 stage and one end
+of step timed alone, fused and general alternated, best of 7 × 1000 calls), the stage
+"stages" the wall time of the fused RK4 stages and ends of steps (kinematics, rails, contact,
+right-hand side), Hertz + Kalker linear (no FASTSIM launch), Hertz + FASTSIM on rigid track (no FE
 windows). Each row gives the wall and the CPU time per step (the CPU time is what a loaded
 machine inflates least). Baseline, in the same process: the contact
 of railti.model.wheel_rail.forces.solve_wheelset (the compiled contact search, tested against
@@ -184,6 +186,36 @@ def bench_element_sizes(sizes=(2e-4, 5e-4, 1e-3)) -> list[dict]:
 STAGES = ("geometry", "normal", "tangential", "stages", "vehicle", "track", "output")
 
 
+def bench_stage_calls(ready, calls: int = 1000, rounds: int = 7) -> list[list]:
+    """One RK4 stage f(t, y) and one end of step (kinematics + contact) of the default
+    scenario after 20 steps, by the fused launches and by the general path, alternated in this
+    process: the best of ``rounds`` × ``calls`` calls, CPU µs per call (the best of many short
+    batches is what a loaded machine inflates least), with the numbers checked equal first."""
+    from railti.model.run.fused_stage import fused_rhs
+
+    sim, y0, _ = ready
+    rows = []
+    sim.run(lambda r: rows.append(r.y.copy()), y0=y0, n_steps=20)
+    y, t = rows[-1], 20.5 * sim.dt
+    f = fused_rhs(sim)
+    veh, contact = sim.vehicle, sim.contact
+    pairs = {"RK4 stage f(t, y)": (lambda: f.general(t, y), lambda: f(t, y)),
+             "end of step (kinematics + contact)": (lambda: contact.evaluate(veh.wheelset_kinematics(t, y)).force,
+                                                    lambda: f.end_of_step(t, y)[1].force)}
+    for name, (general, fused) in pairs.items():
+        assert np.array_equal(general(), fused()), name
+    best = {(name, k): np.inf for name in pairs for k in (0, 1)}
+    for _ in range(rounds):
+        for name, fns in pairs.items():
+            for k, fn in enumerate(fns):
+                c0 = time.process_time()
+                for _ in range(calls):
+                    fn()
+                best[name, k] = min(best[name, k], (time.process_time() - c0) / calls * 1e6)
+    assert f.fallbacks == 0
+    return [[name, best[name, 0], best[name, 1], best[name, 1] / best[name, 0]] for name in pairs]
+
+
 def _option(name: str, default: str) -> str:
     return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else default
 
@@ -275,9 +307,12 @@ def main() -> None:
             print_table(["configuration", "steps", "µs/step", "CPU µs/step", *(f"{k} µs" for k in STAGES)],
                         [[r["config"], r["steps"], r["us_per_step"], r["cpu_us_per_step"],
                           *(r["stages_s"].get(k, 0.0) / r["steps"] * 1e6 for k in STAGES)] for r in rows])
+            calls = bench_stage_calls(ready[list(paths)[0]])
+            print()
+            print_table(["one call, the default scenario", "general path CPU µs", "fused CPU µs", "ratio"], calls)
             load = __import__("os").getloadavg()
             print(f"load average (1, 5, 15 min): {', '.join(f'{v:.2f}' for v in load)}")
-            print(f"wrote {write_json('bench_run_stages', {'configs': rows, 'load_average': list(np.round(load, 2))})}")
+            print(f"wrote {write_json('bench_run_stages', {'configs': rows, 'calls': calls, 'load_average': list(np.round(load, 2))})}")
             return
         if quick:
             rows.append(bench_config("hertz+linear, flexible track", scenario("linear"), steps))
