@@ -359,45 +359,18 @@ def _newton_euler(buf: ti.template()):
         _put_vec(buf, out + 6 * n + 6 * i + 3, Omega_dot)
 
 
-@ti.func
-def rhs_of(buf: ti.template()):
-    """The whole right-hand side of the packed vehicle ``buf`` (the body of the kernel
-    :func:`_vehicle_rhs`; also the last task of :mod:`railti.kernels.run_stage`)."""
-    buf[H_ERROR] = 0.0
-    _poses(buf)
-    _bushings(buf)
-    _dampers(buf)
-    if buf[H_HAS_CONTACT] > 0.5:
-        _contact(buf)
-    _longitudinal(buf)
-    _newton_euler(buf)
-
-
 @ti.kernel
 def _vehicle_rhs(buf: ti.types.ndarray(dtype=ti.f64, ndim=1)):
     ti.loop_config(serialize=True)
     for _ in range(1):
-        rhs_of(buf)
-
-
-@ti.kernel
-def _vehicle_rhs_sums(buf: ti.types.ndarray(dtype=ti.f64, ndim=1), sums: ti.types.ndarray(dtype=ti.f64, ndim=3)):
-    """:func:`_vehicle_rhs` with the wheel–rail forces taken from the per-wheel sums ``sums``
-    (nw, 2, len(railti.kernels.wheel_sums.OUT)): force, moment, point copied into the contact
-    section first (the fused RK4 stages, railti.model.run.fused_stage)."""
-    ti.loop_config(serialize=True)
-    for _ in range(1):
-        nw, con = _i(buf, H_NW), _i(buf, H_CONTACT)
-        for i, c in ti.ndrange(nw, 2):
-            for k in ti.static(range(3)):
-                buf[con + 6 * i + 3 * c + k] = sums[i, c, k]
-                buf[con + 6 * nw + 6 * i + 3 * c + k] = sums[i, c, 3 + k]
-                buf[con + 12 * nw + 6 * i + 3 * c + k] = sums[i, c, 6 + k]
-        buf[H_HAS_CONTACT] = 1.0
-        buf[H_EXTRA_TORQUE] = 0.0
-    ti.loop_config(serialize=True)
-    for _ in range(1):
-        rhs_of(buf)
+        buf[H_ERROR] = 0.0
+        _poses(buf)
+        _bushings(buf)
+        _dampers(buf)
+        if buf[H_HAS_CONTACT] > 0.5:
+            _contact(buf)
+        _longitudinal(buf)
+        _newton_euler(buf)
 
 
 @ti.kernel
@@ -540,15 +513,6 @@ class VehicleRhs:
         if buf[H_ERROR] != 0.0:
             raise ArithmeticError("roll angle reached ±90°, where Cardan angles z-x-y are singular")
         return self._out.copy()
-
-    def with_sums(self, sums) -> BoundLaunch:
-        """A launcher of the right-hand side whose wheel–rail forces are the per-wheel sums
-        ``sums`` (nw, 2, 10: force, moment, point, N; :mod:`railti.kernels.wheel_sums`' OUT),
-        no extra torque; the state and frames as :meth:`__call__` writes them; ẏ in ``_out``
-        and ``buffer[H_ERROR]`` as there."""
-        if sums.shape != (self.nw, 2, 10):
-            raise ValueError(f"per-wheel sums must have shape {(self.nw, 2, 10)}, got {sums.shape}")
-        return BoundLaunch(_vehicle_rhs_sums, self.buffer, sums)
 
     def _inputs(self, y, frames) -> None:
         self._y[:] = y

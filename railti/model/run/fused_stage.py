@@ -14,12 +14,11 @@ NumPy calls between them (the state and the rails' state copied in, ω, ẏ copi
 2. the contact's inputs and the rails (:mod:`railti.kernels.stage_inputs`);
 3. the table contact's one-launch evaluation (:func:`railti.kernels.table_fastsim._evaluate`:
    look-up, Hertz, FASTSIM, the per-wheel sums);
-4. the vehicle's right-hand side, the wheels' forces copied from the sums into its buffer
-   first (:func:`railti.kernels.vehicle_rhs._vehicle_rhs_sums`).
+4. the wheels' forces copied from the sums into the vehicle's buffer and its right-hand side
+   (:mod:`railti.kernels.vehicle_rhs`).
 
 The launches are the general path's own kernels but the second, which does NumPy's
-operations one by one, and the fourth, the general kernel's body after a copy loop, so the
-numbers are the general path's to the bit
+operations one by one, so the numbers are the general path's to the bit
 (tests/test_fused_stage.py compares runs step by step). One launch for all of it was tried:
 its FASTSIM march, compiled within the larger kernel, rounded differently in the last bit.
 
@@ -40,7 +39,7 @@ import time
 import numpy as np
 
 from railti.model.vehicle.rigid_body import to_global
-from railti.model.wheel_rail.tabulated import SUPPORT_MARGIN
+from railti.model.wheel_rail.tabulated import SUPPORT_MARGIN, WHEEL_OUT
 
 
 class FusedStage:
@@ -50,14 +49,14 @@ class FusedStage:
 
     def __init__(self, vehicle, contact, rails):
         from railti.kernels.stage_inputs import STAGE
-        from railti.kernels.vehicle_rhs import H_ERROR
+        from railti.kernels.vehicle_rhs import H_ERROR, H_EXTRA_TORQUE, H_HAS_CONTACT
 
         self.vehicle, self.contact, self.rails = vehicle, contact, rails
         self.general = vehicle.rhs(contact)
         self._rhs = vehicle._fast_rhs()
         self._spin, self._design_x = vehicle._wheelset_index()
         self._S = STAGE
-        self._error = H_ERROR
+        self._slots = (H_ERROR, H_HAS_CONTACT, H_EXTRA_TORQUE)
         self._kernel = None          # the contact's TableContact the launches were built on
         self.fallbacks = 0
 
@@ -87,7 +86,10 @@ class FusedStage:
         st[S.irregular] = 1.0 if rails.irregular else 0.0
         self._whole = contact._fused
         self._surfaces = contact.rail_irregularity is not None
-        self._rhs_sums = rhs.with_sums(sums)          # ẏ with the wheels' forces from the sums' buffer
+        # the wheels' force, moment, point in the sums' buffer and the vehicle's contact inputs (a
+        # kernel copying them before the right-hand side would compile its body a second time: ≈ 3 s)
+        self._copies = tuple(zip(rhs._contact, (sums[..., WHEEL_OUT.span(a, b)] for a, b in
+                                                (("fx", "fz"), ("mx", "mz"), ("x", "z")))))
         # the kinematics' rotations R (nw, 3, 3) in a copy of its output, as the general path reads them
         self._kin = np.empty_like(rhs._kin)
         self._R = self._kin[:, 6:15].reshape(nw, 3, 3)
@@ -107,8 +109,13 @@ class FusedStage:
             self.fallbacks += 1
             return self.general(t, y)
         # 4. the vehicle
-        self._rhs_sums()
-        if rhs.buffer[self._error] != 0.0:
+        for view, value in self._copies:
+            view[...] = value
+        buf = rhs.buffer
+        error, has_contact, extra = self._slots
+        buf[has_contact], buf[extra] = 1.0, 0.0
+        rhs._launch()
+        if buf[error] != 0.0:
             self.fallbacks += 1
             return self.general(t, y)
         out = rhs._out.copy()
