@@ -709,7 +709,7 @@ class Simulation:
         contact, rails = self.contact, self.rails
         contact.times = type(contact.times)()
         rails.seconds = 0.0
-        # the RK4 stages in two launches each where the fused path takes the model (the same numbers)
+        # the RK4 stages as four bound launches each where the fused path takes the model (the same numbers)
         f = (self.fused_stages and fused_rhs(self)) or veh.rhs(contact)
         interface = self.interface = Interface(self, implicit=self.implicit_coupling)
         from railti.model.run.collector import EvaluationCollector

@@ -588,9 +588,9 @@ class ContactDetail:
 
 @dataclass
 class StageTimes:
-    """Accumulated wall time [s] of the contact stages; ``fused``: of the RK4 stages that
-    evaluated the contact within the vehicle's right-hand side in one launch
-    (:mod:`railti.model.run.fused_stage`: kinematics, rails, contact and ẏ together)."""
+    """Accumulated wall time [s] of the contact stages; ``fused``: of the fused RK4 stages and
+    ends of steps (:mod:`railti.model.run.fused_stage`: kinematics, rails, contact and ẏ on
+    fixed buffers), which evaluate the contact too (``calls`` counts them)."""
 
     geometry: float = 0.0
     normal: float = 0.0
