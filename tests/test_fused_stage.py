@@ -146,6 +146,8 @@ def test_the_general_path_is_kept_where_the_fused_launches_cannot_take_the_model
     assert isinstance(fused_rhs(sim_of()), FusedStage)
     assert fused_rhs(sim_of(contact={"tangential": '"linear"'})) is None            # no FASTSIM launch
     assert fused_rhs(sim_of(contact={"exact_wheelsets": "[1]"})) is None             # exact contact (ExactContact)
+    law = {"friction_law": '"exponential"', "mu_kinetic": "0.2", "f1": "0.2", "slip_half1": "0.01"}
+    assert fused_rhs(sim_of(contact=law)) is None                                    # a friction law's launches
     oor = "[[wheel_out_of_round]]\nwheelsets = [1]\norder = 3\namplitude = 2.0e-4"
     assert fused_rhs(sim_of(tail=oor)) is None                                       # a Python provider in every stage
     sim = sim_of()

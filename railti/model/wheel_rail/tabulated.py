@@ -885,8 +885,9 @@ class TabulatedContact:
 
     def stage_buffers(self, nw: int) -> tuple | None:
         """The buffers of the one-launch evaluation (:meth:`evaluate`'s ``whole`` path) for nw
-        wheelsets, built if needed, in the order of :mod:`railti.kernels.run_stage` (table,
-        wheels, patches, pk, approach, trig, sums, pick, power, work, kalker, settings), and the
+        wheelsets, built if needed, in the order of :func:`railti.kernels.table_fastsim._evaluate`'s
+        arguments (table, wheels, patches, pk, approach, trig, sums, pick, power, work, kalker,
+        settings), and the
         view the wheels' angular velocity (nw, 3) is written to; None where that path cannot
         take this model (another theory or FASTSIM option, a friction law, wheel
         out-of-roundness, a rail irregularity without its support, :attr:`fused` off): the
@@ -894,7 +895,8 @@ class TabulatedContact:
         general path. Valid until the kernels are rebuilt (compare ``_kernel``)."""
         from railti.kernels.table_fastsim import _evaluate
 
-        if not self.fused or self._fastsim is None or N_PATCHES != 2 or self.wheel_irregularity is not None \
+        if not self.fused or self._fastsim is None or self.friction is not None or N_PATCHES != 2 \
+                or self.wheel_irregularity is not None \
                 or (self.rail_irregularity is not None and self.rail_support is None):
             return None
         g = self._kernel
