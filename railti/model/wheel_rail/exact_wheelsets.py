@@ -466,16 +466,18 @@ def _tangential(track, job: WheelJob, p: Patch, st: PatchState, material, settin
         if mode == "transient":
             previous = _previous_traction(st, settings.mu)
             for _ in range(settings.substeps):
-                res = _tang_step(normal, material, settings, st, dt / settings.substeps, previous)
+                normal, res = _coupled(st, normal, material, lambda n, _w: _tang_step(
+                    n, material, settings, st, dt / settings.substeps, previous))
                 previous = res.solution
         else:
-            res = _TANG.solve(ContactProblem(Surface.solved(normal), material, settings.mu,
-                                             Kinematics(creepage=st.creepage, speed=st.speed)))
+            normal, res = _coupled(st, normal, material, lambda n, w: _TANG.solve(ContactProblem(
+                Surface.solved(n), material, settings.mu, Kinematics(creepage=st.creepage, speed=st.speed, warm=w))))
             if mode == "settle":
-                res = _settle(normal, material, settings, st, res, dt / settings.substeps)
+                normal, res = _settle(normal, material, settings, st, res, dt / settings.substeps)
     except SolverError as exc:
         raise SolverError(f"{label}exact contact, wheel {job.name}: {exc}", residual=exc.residual,
                           iterations=exc.iterations) from exc
+    st.normal = normal
     st.tangential = res
     st.point = np.asarray(p.point, dtype=float).copy()
     st.force = np.array([res.fx, res.fy, normal.normal_force]) @ frame
@@ -509,16 +511,40 @@ def _previous_traction(st: PatchState, friction=None):
                    sx=zero, sy=zero, adhesion=adhesion, slip=slip, mu=mu)
 
 
-def _settle(normal, material, settings, st, sol: ContactResult, dt_sub: float) -> ContactResult:
-    """Transient steps from a steady solution until the forces change by < _SETTLE_TOL."""
+def _settle(normal, material, settings, st, sol: ContactResult, dt_sub: float):
+    """Transient steps from a steady solution until the forces change by < _SETTLE_TOL:
+    (NORM's solution, TANG's result) of the last (NORM's changes with K ≠ 0)."""
     scale = max(Friction.of(settings.mu).static * normal.normal_force, 1e-9)
     for _ in range(_SETTLE_STEPS):
-        nxt = _tang_step(normal, material, settings, st, dt_sub, sol.solution)
+        previous = sol.solution
+        normal, nxt = _coupled(st, normal, material,
+                               lambda n, _w: _tang_step(n, material, settings, st, dt_sub, previous))
         change = math.hypot(nxt.fx - sol.fx, nxt.fy - sol.fy) / scale
         sol = nxt
         if change < _SETTLE_TOL:
             break
-    return sol
+    return normal, sol
+
+
+def _coupled(st: PatchState, normal, material: ContactMaterial, solve) -> tuple:
+    """(NORM's solution, TANG's result) of one tangential solve ``solve(normal, warm) ->
+    ContactResult`` (warm: the last pass's TANG solution or None) on the patch ``st``: for
+    dissimilar materials (K ≠ 0) CONTACT's outer loop NORM ↔ TANG (approach prescribed: the
+    gap holds it) from ``normal``, to CONTACT's tolerance and MAXOUT
+    (:func:`~railti.model.contact.tangential.tang_coupled.solve_coupled`); K = 0: ``normal``
+    and one solve."""
+    if material.K == 0.0:
+        return normal, solve(normal, None)
+    from railti.model.contact.tangential.tang_coupled import solve_coupled
+
+    last = []
+
+    def tangential(n, warm):
+        last.append(solve(n, warm))
+        return last[-1].solution
+
+    c = solve_coupled(st.grid, st.gap, material, tangential, approach=0.0, first=normal, normal_tol=_NORM_TOL)
+    return c.normal, replace(last[-1], outer_iterations=c.outer_iterations)
 
 
 # -- the contact model of the run ---------------------------------------------------------------

@@ -61,27 +61,30 @@ def check_outer(max_outer: int, tol: float) -> None:
 def solve_coupled(grid: Grid, h, material: ContactMaterial, tangential: Callable, *,
                   force: float | None = None, approach: float | None = None, normals=None,
                   first: NormalSolution | None = None, start=None, max_outer: int = MAX_OUTER,
-                  tol: float = OUTER_TOL) -> CoupledSolution:
+                  tol: float = OUTER_TOL, normal_tol: float | None = None) -> CoupledSolution:
     """NORM (force [N] or approach [m] prescribed, undeformed distance h (nx, ny) [m]) and the
     tangential problem ``tangential(normal, previous) -> TangentialSolution`` (previous: the
     last pass's solution or None, for a warm start) in turn until the tractions settle;
     first: NORM's solution of (h, force / approach) where already known (the first pass's);
     start: an estimate (p_n, p_x, p_y) of the tractions (each (nx, ny) [Pa], e.g. the previous
     load step's, CONTACT's IESTIM = 1): the first pass's NORM then sees A_nt of its (p_x, p_y)
-    and the first pass is compared with it (one pass may then do). K ≠ 0 only.
+    and the first pass is compared with it (one pass may then do). K ≠ 0 only. normal_tol:
+    NORM's own tolerance (None: its default).
     Raises SolverError when ``max_outer`` passes do not meet the criterion (K ≠ 0)."""
     check_outer(max_outer, tol)
     coupled = material.K != 0.0
     h = grid.check_field("undeformed distance h", h)
+    norm_options = {} if normal_tol is None else {"tol": normal_tol}
     space = halfspace(grid, material)
     previous = np.zeros((3,) + grid.shape)
     normal = first
     if start is not None and coupled and first is None:
         previous = np.stack([grid.check_field(f"start {name}", v) for name, v in zip(("p_n", "p_x", "p_y"), start)])
         normal = solve_normal(grid, h + space.normal_from_tangential(previous[1], previous[2]), material,
-                              force=force, approach=approach, normals=normals, initial=previous[0])
+                              force=force, approach=approach, normals=normals, initial=previous[0],
+                              **norm_options)
     if normal is None:
-        normal = solve_normal(grid, h, material, force=force, approach=approach, normals=normals)
+        normal = solve_normal(grid, h, material, force=force, approach=approach, normals=normals, **norm_options)
     sol = tangential(normal, None)
     if not coupled or max_outer == 1:  # (max_outer = 1: Johnson's approximation)
         return CoupledSolution(normal, sol, 1, None)
@@ -90,7 +93,7 @@ def solve_coupled(grid: Grid, h, material: ContactMaterial, tangential: Callable
         if passes > 1:
             un = space.normal_from_tangential(sol.px, sol.py)
             normal = solve_normal(grid, h + un, material, force=force, approach=approach,
-                                  normals=normals, initial=normal.pressure)
+                                  normals=normals, initial=normal.pressure, **norm_options)
             sol = tangential(normal, sol)
         current = np.stack([normal.pressure, sol.px, sol.py])
         size = _rms(current)
