@@ -12,7 +12,10 @@ towards the track's left), ``offset_y`` [m] (its place across the rail), ``eleme
 count variable, ``sample_dimension = "element"``), ``normal_force``, ``fx``, ``fy`` [N]. Per
 element: ``pressure`` [Pa] (NORM), ``traction_x``, ``traction_y`` [Pa], ``slip_x``, ``slip_y``
 [m/s], ``state`` (0 exterior, 1 adhesion, 2 slip), ``power_density`` [W/m2] (TANG) and ``gap``
-[m] (the undeformed distance).
+[m] (the undeformed distance); with [temperature] ``temperature`` and ``temperature_rail``
+[degC] per element; with [temperature] / [subsurface] per record the maxima of ``railti
+wheelset``'s /patch (:func:`railti.io.hdf5_patch.maxima_variables`: ``max_temperature_wheel``,
+…, ``max_von_mises``, its depth, …, ``fi_sub``; ``fi_surf`` NaN: NORM's patches have no ellipse).
 """
 
 from __future__ import annotations
@@ -20,11 +23,16 @@ from __future__ import annotations
 import h5py
 import numpy as np
 
+from railti.io.hdf5_patch import patch_maxima
+
 #: per-element datasets: (name, PatchFields field, units, dtype)
 ELEMENT_FIELDS = (("pressure", "pressure", "Pa", "f8"), ("traction_x", "px", "Pa", "f8"),
                   ("traction_y", "py", "Pa", "f8"), ("slip_x", "sx", "m/s", "f8"), ("slip_y", "sy", "m/s", "f8"),
                   ("state", "state", "1 (0 exterior, 1 adhesion, 2 slip)", "i1"),
                   ("power_density", "power_density", "W/m2", "f8"), ("gap", "gap", "m", "f8"))
+#: with [temperature]: the wheel's and the rail's surface temperature (the rail's in PatchFields.extra)
+TEMPERATURE_FIELDS = (("temperature", "temperature", "degC", "f8"),
+                      ("temperature_rail", "temperature_rail", "degC", "f8"))
 #: per-record datasets: (name, units, dtype)
 RECORD_FIELDS = (("time", "s", "f8"), ("step", "1", "i8"), ("nx", "1", "i4"), ("ny", "1", "i4"),
                  ("x0", "m", "f8"), ("y0", "m", "f8"), ("dx", "m", "f8"), ("dy", "m", "f8"),
@@ -36,7 +44,11 @@ class ExactPatchWriter:
     """Appends the exact patches to ``/contact/exact_patch`` of the open file ``f`` (module
     docstring); :meth:`add` buffers one step, :meth:`write` appends the buffer."""
 
-    def __init__(self, f: h5py.File):
+    def __init__(self, f: h5py.File, temperature: bool = False, maxima: list[tuple[str, str]] = ()):
+        """``temperature``: write the temperature fields; ``maxima``: (variable, units) of the
+        per-record maxima (:func:`railti.io.hdf5_patch.maxima_variables`)."""
+        self.element_fields = ELEMENT_FIELDS + (TEMPERATURE_FIELDS if temperature else ())
+        self.record_fields = RECORD_FIELDS + tuple((name, units, "f8") for name, units in maxima)
         g = f.require_group("contact").create_group("exact_patch")
         g.attrs["long_name"] = "exact wheelsets' NORM/TANG patches (CF contiguous ragged arrays)"
         self.group = g
@@ -45,13 +57,14 @@ class ExactPatchWriter:
             ds.make_scale(name)
         self._ds: dict[str, h5py.Dataset] = {}
         text = h5py.string_dtype()
-        for name, units, dtype in RECORD_FIELDS + (("wheel", None, text), ("name", None, text)):
+        for name, units, dtype in self.record_fields + (("wheel", None, text), ("name", None, text)):
             self._new(name, "patch", units, dtype, 256)
         self._ds["element_count"].attrs["sample_dimension"] = "element"
-        for name, _field, units, dtype in ELEMENT_FIELDS:
+        for name, _field, units, dtype in self.element_fields:
             self._new(name, "element", units, dtype, 16384)
+        self._maxima = [name for name, _units in maxima]
         self._records: list[dict] = []
-        self._elements: dict[str, list[np.ndarray]] = {name: [] for name, *_ in ELEMENT_FIELDS}
+        self._elements: dict[str, list[np.ndarray]] = {name: [] for name, *_ in self.element_fields}
 
     def _new(self, name: str, dim: str, units, dtype, chunk: int) -> None:
         ds = self.group.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(chunk,),
@@ -68,8 +81,11 @@ class ExactPatchWriter:
             self._records.append(dict(time=time, step=step, nx=g.nx, ny=g.ny, x0=g.x0, y0=g.y0, dx=g.dx, dy=g.dy,
                                       offset_y=p.extra.get("offset", (0.0, 0.0))[1], element_count=g.nx * g.ny,
                                       normal_force=p.normal_force, fx=p.fx, fy=p.fy, wheel=wheel, name=p.name))
-            for name, field, _units, dtype in ELEMENT_FIELDS:
-                v = getattr(p, field)
+            if self._maxima:
+                values = patch_maxima(p)
+                self._records[-1].update({name: values[name] for name in self._maxima})
+            for name, field, _units, dtype in self.element_fields:
+                v = p.extra.get(field) if field == "temperature_rail" else getattr(p, field)
                 self._elements[name].append(np.zeros(g.size, dtype=dtype) if v is None
                                             else np.asarray(v, dtype=dtype).reshape(-1))
 

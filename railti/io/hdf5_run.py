@@ -320,7 +320,10 @@ class Hdf5Recorder:
         if exact:           # their NORM/TANG patches, ragged (railti.io.hdf5_exact_patches)
             from railti.io.hdf5_exact_patches import ExactPatchWriter
 
-            self._exact = ExactPatchWriter(self.writer._file)
+            from railti.io.run_series import patch_maxima_variables
+
+            self._exact = ExactPatchWriter(self.writer._file, getattr(sim.scenario, "temperature", None) is not None,
+                                           patch_maxima_variables(sim))
             self._exact_wheels = [2 * i + c for i in exact for c in (0, 1) if i < sim.nw]
             self._names = list(sim.wheel_names)
             self._patch_every = cadence["patch_time"]

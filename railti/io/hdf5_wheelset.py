@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from railti.io.hdf5_patch import write_patch
+from railti.io.hdf5_patch import FATIGUE, SUBSURFACE, TEMPERATURE, write_patch
 from railti.io.hdf5_results import attach, coordinate, open_results
 
 SIDES = ("left", "right")
@@ -38,16 +38,6 @@ PATCH = {"normal_force": "N", "fx": "N", "fs": "N", "mn": "N m", "pmax": "Pa", "
          "y_rail": "m", "y_wheel": "m", "rolling_radius": "m", "penetration": "m", "contact_angle": "rad",
          "n_contact": "1", "n_adhesion": "1", "creepage": "1, 1, 1/m"}
 POSITION = {"lateral": "m", "yaw": "rad", "roll": "rad"}
-#: [temperature]: the variables of /patch from each patch's "temperature" object
-TEMPERATURE = {"max_wheel": ("max_temperature_wheel", "degC"), "max_rail": ("max_temperature_rail", "degC"),
-               "max_flash": ("max_flash_temperature", "K")}
-#: [subsurface]: the variables of /patch from each patch's "subsurface" object (and its "fatigue")
-SUBSURFACE = {key: (key, "m" if key.endswith("_depth") else "Pa")
-              for key in ("max_von_mises", "max_von_mises_depth", "max_tresca", "max_tresca_depth",
-                          "max_shear", "max_shear_depth", "max_sigma1", "min_sigma3")}
-FATIGUE = {"traction_coefficient": ("traction_coefficient", "1"), "load_factor": ("load_factor", "1"),
-           "fi_surf": ("fi_surf", "1"), "fi_sub": ("fi_sub", "1")}
-
 
 def write_wheelset_results(path: str | Path, input_text: str, out: dict, patches=None) -> None:
     """Write the command's result ``out`` (its JSON object: ``positions``, each with

@@ -23,9 +23,12 @@ bodies; the time axis comes first and is not listed; its dimension is ``time`` u
                                                  slip_x, _y [m/s], state, power_density [W/m2]
                                                  (FASTSIM's fields on its grid; pressure alone for an
                                                  analytic theory), gap [m] (the ellipse's Hertz gap),
-                                                 with [wear] wear_rate [m/s]: :func:`patch_series`
+                                                 with [wear] wear_rate [m/s], with [temperature]
+                                                 temperature, temperature_rail [degC]: :func:`patch_series`
     contact/patch/x, .../y   (nt, P, nx), (nt, P, ny) m  their element centres in the contact plane (coordinates)
     contact/patch/in_contact, offset_y, normal_force, fx, fy  (nt, P)   per patch slot
+    contact/patch/max_*, ... (nt, P)      with [temperature] / [subsurface]: the maxima of ``railti
+                                          wheelset``'s /patch (railti.io.hdf5_patch.maxima_variables)
     contact/exact_patch/...  the exact wheelsets' NORM/TANG patches, ragged (:mod:`railti.io.hdf5_exact_patches`)
     rail/deflection          (nc, 2)      m            vertical, lateral
     contact/static_load      (nc,)        N            Q0 of each wheel (sample_time; the same in every row)
@@ -203,6 +206,10 @@ PATCH_FIELDS = (("pressure", "pressure", "Pa", "f8"), ("traction_x", "px", "Pa",
                 ("power_density", "power_density", "W/m2", "f8"))
 #: the Hertz gap of each table patch (any tangential theory) and, with [wear], the wear rate
 PATCH_GAP, PATCH_WEAR = ("gap", "gap", "m", "f8"), ("wear_rate", "wear", "m/s", "f8")
+#: with [temperature] the wheel's and the rail's surface temperature (the rail's in PatchFields.extra)
+PATCH_TEMPERATURE = (("temperature", "temperature", "degC", "f8"),
+                     ("temperature_rail", "temperature_rail", "degC", "f8"))
+_EXTRA = {"temperature_rail"}
 
 
 def table_wheels(sim) -> list[int]:
@@ -229,8 +236,11 @@ def patch_series(sim) -> list[tuple[Series, object]]:
     fields = (PATCH_FIELDS if tangential == "fastsim" else PATCH_FIELDS[:1]) + (PATCH_GAP,)
     if tangential == "fastsim" and getattr(sim.scenario, "wear", None) is not None:
         fields += (PATCH_WEAR,)
+    if tangential == "fastsim" and getattr(sim.scenario, "temperature", None) is not None:
+        fields += PATCH_TEMPERATURE
     coords = {"wheel": [sim.wheel_names[w] for w in wheels], "patch_slot": np.arange(1, P + 1)}
-    rows = _DenseRows(wheels, P, nx, ny, [f for _, f, _, _ in fields])
+    maxima = patch_maxima_variables(sim)
+    rows = _DenseRows(wheels, P, nx, ny, [f for _, f, _, _ in fields], [name for name, _ in maxima])
     axes, time = ("wheel", "patch_slot"), dict(time="patch_time")
     spec = [(Series(f"contact/patch/{name}", (nt, P, nx, ny), units, (*axes, "patch_x", "patch_y"), coords,
                     dtype=dtype, **time), rows.getter(field)) for name, field, units, dtype in fields]
@@ -250,14 +260,27 @@ def patch_series(sim) -> list[tuple[Series, object]]:
         (Series("contact/patch/fy", (nt, P), "N", axes, coords, long_name="creep force along y, contact frame",
                 **time), rows.getter("fy")),
     ]
+    spec += [(Series(f"contact/patch/{name}", (nt, P), units, axes, coords, **time), rows.getter(name))
+             for name, units in maxima]
     return spec
+
+
+def patch_maxima_variables(sim) -> list[tuple[str, str]]:
+    """(variable, units) of the patch maxima of the scenario's [temperature] / [subsurface]."""
+    from railti.io.hdf5_patch import maxima_variables
+
+    sc = sim.scenario
+    subsurface = getattr(sc, "subsurface", None)
+    return maxima_variables(getattr(sc, "temperature", None) is not None, subsurface is not None,
+                            subsurface is not None and subsurface.k is not None)
 
 
 class _DenseRows:
     """The table wheels' patches of one record as dense arrays (built once per record)."""
 
-    def __init__(self, wheels: list[int], P: int, nx: int, ny: int, fields: list[str]):
+    def __init__(self, wheels: list[int], P: int, nx: int, ny: int, fields: list[str], maxima=()):
         self.wheels, self.P, self.nx, self.ny, self.fields = wheels, P, nx, ny, fields
+        self.maxima = list(maxima)      # per-patch maxima variables (hdf5_patch.patch_maxima), NaN if absent
         self._record = None
         self._arrays: dict[str, np.ndarray] = {}
 
@@ -272,13 +295,20 @@ class _DenseRows:
         out.update(x=np.zeros((nt, P, nx)), y=np.zeros((nt, P, ny)), in_contact=np.zeros((nt, P), dtype=np.int8),
                    offset_y=np.zeros((nt, P)), normal_force=np.zeros((nt, P)), fx=np.zeros((nt, P)),
                    fy=np.zeros((nt, P)))
+        out.update({name: np.full((nt, P), np.nan) for name in self.maxima})
         patches = record.patches()
         for k, w in enumerate(self.wheels):
             for slot, p in enumerate(patches[w][:P]):
                 if p is None:
                     continue
                 for f in self.fields:
-                    out[f][k, slot] = getattr(p, f)
+                    out[f][k, slot] = p.extra[f] if f in _EXTRA else getattr(p, f)
+                if self.maxima:
+                    from railti.io.hdf5_patch import patch_maxima
+
+                    for name, value in patch_maxima(p).items():
+                        if name in out:
+                            out[name][k, slot] = value
                 out["x"][k, slot], out["y"][k, slot] = p.grid.x, p.grid.y
                 out["in_contact"][k, slot] = 1
                 out["offset_y"][k, slot] = p.extra.get("offset", (0.0, 0.0))[1]

@@ -63,6 +63,7 @@ from railti.model.contact.tangential import names
 from railti.model.materials import MODULUS_LIMITS
 
 if TYPE_CHECKING:
+    from railti.io.contact_case import Subsurface, Temperature
     from railti.model.profiles import Profile
     from railti.model.track.definition import Track
     from railti.model.vehicle.layout import TwoBogieLayout
@@ -149,6 +150,8 @@ class Scenario:
     source: str = ""
     text: str = ""
     wear: "RunWear | None" = None
+    temperature: "Temperature | None" = None     # [temperature]: the recorded patches' surface temperature
+    subsurface: "Subsurface | None" = None       # [subsurface]: the recorded patches' subsurface maxima
 
     @property
     def duration(self) -> float:
@@ -317,6 +320,30 @@ def _out_of_round(t: Table, n_wheelsets: int) -> OutOfRound:
     return o
 
 
+def _patch_fields(top: Table, contact: ContactOptions) -> tuple:
+    """[temperature] and [subsurface] (``railti wheelset``'s keys: the bodies' thermal
+    constants; depths = [...] or z_max and nz, k): the surface temperature and the subsurface
+    maxima of every recorded patch (:mod:`railti.model.run.patches`), each None without its
+    table; they need the per-element fields: [contact] tangential = "fastsim" (the exact
+    wheelsets have TANG's)."""
+    from railti.io.contact_case import read_subsurface, read_temperature
+
+    out = []
+    for name, key, read in (("temperature", "bulk", read_temperature),
+                            ("subsurface", "depths", lambda t: read_subsurface(t, points=False))):
+        if not top.has(name):
+            out.append(None)
+            continue
+        t = top.table(name)
+        if contact.tangential != "fastsim":
+            raise t.error(next(iter(t.data), key),
+                          f"the recorded patches' {name} needs the tractions and power of every element: "
+                          f"[contact] tangential = \"fastsim\" (with or without exact_wheelsets; the "
+                          f"scenario has tangential = {contact.tangential!r})")
+        out.append(read(t))
+    return tuple(out)
+
+
 def parse_scenario(data: dict, source: str = "<scenario>", base: Path = Path("."),
                    text: str = "") -> Scenario:
     from railti.io.vehicle_file import load_vehicle
@@ -399,6 +426,7 @@ def parse_scenario(data: dict, source: str = "<scenario>", base: Path = Path("."
     if wear is not None and type(contact.friction).__name__ == "FrictionAcrossProfile":
         raise top.table("contact").error("mu_profile", "with [wear]: the wear recorder's FASTSIM takes one "
                                          "μ per patch, not μ per strip; not supported")
+    temperature, subsurface = _patch_fields(top, contact)
     top.done()
     extent = _Extent(speed, dt, distance, start - half_length, start + distance + half_length)
     _check_extent(extent, rt, ot, output, top.table("track"), track)
@@ -407,7 +435,8 @@ def parse_scenario(data: dict, source: str = "<scenario>", base: Path = Path("."
     return Scenario(name=name, vehicle_layout=layout, speed=speed, track=track, wheel=wheel, rail=rail,
                     rail_inclination=inclination, wheel_profile=wheel_profile, rail_profile=rail_profile, flange_back_distance=fbd, flange_back_position=fbp,
                     gauge_height=gauge_height, contact=contact, corrugation=corrugation, out_of_round=oor,
-                    run=run, output=output, base=base, source=source, text=text, wear=wear)
+                    run=run, output=output, base=base, source=source, text=text, wear=wear,
+                    temperature=temperature, subsurface=subsurface)
 
 
 @dataclass(frozen=True)

@@ -60,7 +60,36 @@ def run_patches(sim) -> list[list[PatchFields | None]]:
     wear = getattr(sim.scenario, "wear", None)
     if wear is not None:
         add_wear_rate([p for w in out for p in w if p is not None and p.wear is None], wear.law, sim.vehicle.speed)
+    add_temperature_subsurface(sim, out)
     return out
+
+
+def add_temperature_subsurface(sim, patches: list[list[PatchFields | None]]) -> None:
+    """With the scenario's [temperature] / [subsurface], each patch with solved per-element
+    fields gets, in place, the surface temperatures of wheel and rail (``temperature``,
+    ``extra["temperature_rail"]`` (nx, ny) [°C], ``extra["temperature_summary"]``: the
+    maxima of :meth:`~railti.model.contact.temperature.SurfaceTemperature.summary`) at the
+    run's speed, and the subsurface maxima below it in the wheel (``extra["subsurface"]``:
+    ``railti wheelset``'s per-patch object; the peak pressure of the fatigue indices Hertz's
+    p0 = 3N/(2πab) for a table patch, NORM's largest pressure for an exact one); by the models
+    of ``railti wheelset`` (:mod:`railti.model.wheel_rail.patch_temperature`,
+    :mod:`~railti.model.wheel_rail.patch_subsurface`). Only on the recorded steps (the
+    recorders ask for the patches)."""
+    temperature = getattr(sim.scenario, "temperature", None)
+    subsurface = getattr(sim.scenario, "subsurface", None)
+    if temperature is None and subsurface is None:
+        return
+    from railti.model.wheel_rail.patch_subsurface import fields_subsurface
+    from railti.model.wheel_rail.patch_temperature import fields_temperature
+    from railti.model.wheel_rail.recorded_patches import solved
+
+    speed = sim.vehicle.speed
+    for f in (f for wheel in patches for f in wheel if f is not None and solved(f)):
+        if temperature is not None:
+            f.extra["temperature_summary"] = fields_temperature(f, speed, temperature).summary()
+        if subsurface is not None:
+            peak = 1.5 * f.normal_force / (np.pi * f.a * f.b) if f.a and f.b else float(f.pressure.max())
+            f.extra["subsurface"] = fields_subsurface(f, peak, sim.material, subsurface)
 
 
 def table_grid(sim) -> tuple[int, int]:

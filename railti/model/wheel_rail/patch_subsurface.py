@@ -25,22 +25,27 @@ def patch_subsurface(wheels: dict, patches: dict[str, list[PatchFields]], materi
     dict is ``railti contact``'s "subsurface" object without ``depths`` (SI; the maxima's
     (x, y) in the patch's own contact frame); None for a patch without per-element tractions
     (a NORM patch without contact elements)."""
+    return map_solved(wheels, patches, lambda p, f: fields_subsurface(f, p.pmax, material, subsurface))
+
+
+def fields_subsurface(f: PatchFields, pmax: float, material, subsurface) -> dict:
+    """The subsurface maxima (and with k the fatigue indicators) below the patch ``f`` (its
+    pressure and tractions), ``pmax`` [Pa] its peak pressure (Hertz's p0 for a Hertz patch:
+    the shakedown map's load factor), ``material`` and ``subsurface`` as in
+    :func:`patch_subsurface`. Also the run's recorded patches' (:mod:`railti.model.run.patches`)."""
     wheel = material.wheel
-
-    def solve(p, f: PatchFields) -> dict:
-        field = subsurface_stresses(f.grid, f.pressure, f.px, f.py, wheel.G, wheel.nu, subsurface.depths)
-        summary = dict(field.maxima)
-        if subsurface.k is not None:
-            summary["fatigue"] = _fatigue(p, f, subsurface.k, summary["max_shear"])
-        return summary
-
-    return map_solved(wheels, patches, solve)
+    field = subsurface_stresses(f.grid, f.pressure, f.px, f.py, wheel.G, wheel.nu, subsurface.depths)
+    summary = dict(field.maxima)
+    if subsurface.k is not None:
+        summary["fatigue"] = _fatigue(pmax, f, subsurface.k, summary["max_shear"])
+    return summary
 
 
-def _fatigue(p, f: PatchFields, k: float, max_shear: float) -> dict:
-    """The fatigue indicators of patch ``p`` (its fields ``f``): Ekberg's FI_surf needs the
-    Hertz ellipse (None for a NORM patch of arbitrary shape; its load factor is p_max/k)."""
+def _fatigue(pmax: float, f: PatchFields, k: float, max_shear: float) -> dict:
+    """The fatigue indicators of patch ``f`` (peak pressure ``pmax`` [Pa]): Ekberg's FI_surf
+    needs the Hertz ellipse (None for a NORM patch of arbitrary shape; its load factor is
+    p_max/k)."""
     if f.a is not None and f.b is not None:
-        return fatigue_indicators(f.fx, f.fy, f.normal_force, f.a, f.b, p.pmax, k, max_shear)
+        return fatigue_indicators(f.fx, f.fy, f.normal_force, f.a, f.b, pmax, k, max_shear)
     return {"k": k, "traction_coefficient": traction_coefficient(f.fx, f.fy, f.normal_force),
-            "load_factor": p.pmax / k, "fi_surf": None, "fi_sub": max_shear / k}
+            "load_factor": pmax / k, "fi_surf": None, "fi_sub": max_shear / k}

@@ -23,10 +23,15 @@ def patch_temperatures(wheels: dict, patches: dict[str, list[PatchFields]],
     filled in place: ``temperature``, ``extra["temperature_rail"]``), ``temperature`` the
     bodies' constants (:class:`railti.io.contact_case.Temperature`). None for a patch without
     per-element frictional power (a NORM patch without contact elements)."""
-    def solve(p, f: PatchFields) -> SurfaceTemperature:
-        t = surface_temperature(f.grid, f.power_density, f.state > 0, p.speed, temperature.wheel, temperature.rail)
-        f.temperature = t.wheel
-        f.extra["temperature_rail"] = t.rail
-        return t
+    return map_solved(wheels, patches, lambda p, f: fields_temperature(f, p.speed, temperature))
 
-    return map_solved(wheels, patches, solve)
+
+def fields_temperature(f: PatchFields, speed: float, temperature) -> SurfaceTemperature:
+    """The surface temperatures of the patch ``f`` (its power density and state) rolling at
+    ``speed`` [m/s] (> 0), written into it (``temperature``, ``extra["temperature_rail"]``,
+    each (nx, ny) [°C]); ``temperature`` the bodies' constants. Also the run's recorded
+    patches' (:mod:`railti.model.run.patches`)."""
+    t = surface_temperature(f.grid, f.power_density, f.state > 0, speed, temperature.wheel, temperature.rail)
+    f.temperature = t.wheel
+    f.extra["temperature_rail"] = t.rail
+    return t

@@ -44,9 +44,14 @@ def map_solved(wheels: dict, patches: dict[str, list[PatchFields]], fn) -> dict[
     and their ``patches`` (:func:`position_patches`, same order); None for a patch without the
     solved per-element fields (tractions, power density: a NORM patch without contact elements,
     or an ellipse theory's totals)."""
-    return {side: [None if f.px is None or f.power_density is None or f.state is None else fn(p, f)
-                   for p, f in zip(wheels[side].patches, fields)]
+    return {side: [fn(p, f) if solved(f) else None for p, f in zip(wheels[side].patches, fields)]
             for side, fields in patches.items()}
+
+
+def solved(f: PatchFields) -> bool:
+    """Whether patch ``f`` has the solved per-element fields (tractions, state, power density)
+    that its temperature and subsurface stresses need."""
+    return f.px is not None and f.power_density is not None and f.state is not None
 
 
 def _patch(track, material, settings, pose, p, name: str, side: str, wear=None) -> PatchFields:
