@@ -43,6 +43,12 @@ and nz; x = [...], y = [...] [m] for other points than the element centres), k [
 shear yield stress for Ekberg's fatigue indices. --json then has a
 "subsurface" object (max_von_mises, max_tresca, max_shear and their depths, …, "fatigue":
 fi_surf, fi_sub, traction_coefficient, load_factor), --out the fields in /subsurface.
+[[stage]] tables (each force [N], optionally shift = [wx, wy] [m]; problem = "shift", method =
+"exact", no [normal] load) make a sequence of load stages, each from the last one's tractions
+(CONTACT's spence35: `railti contact spence35`); the results are the last stage's, --json adds
+"stages" (per stage force, approach, pmax, fx, fy, element counts, outer passes), --out /stages.
+[grid] x0, y0, dx, dy [m] (all four) give the grid explicitly (CONTACT's XL, YL, DX, DY;
+method "exact") instead of nx × ny over ±scale of the Hertz ellipse.
 [temperature] (steady rolling, FASTSIM or exact) adds the surface temperatures of wheel and
 rail from the frictional power (bulk [°C], conductivity, density, heat_capacity, each a
 number or [wheel, rail]): "temperature" in --json, /temperature in --out, a map in --rerun.
@@ -93,7 +99,6 @@ def _solve(args, rerun) -> int:
     from railti.io.contact_case import GRID_METHODS, load_contact_case
     from railti.model.contact.friction import Friction, friction_summary
     from railti.model.contact.patch_fields import from_case
-    from railti.model.contact.single import solve_case
 
     case = load_contact_case(args.case)
     t = case.tangential
@@ -101,13 +106,15 @@ def _solve(args, rerun) -> int:
         method = "hertz (problem = \"none\")" if t.problem == "none" else t.method
         raise InputError(f"--rerun needs a grid method ({' or '.join(GRID_METHODS)}; with problem = "
                          f"\"none\": method = \"exact\"), the case uses {method}")
-    result = solve_case(case)  # warm-up: compiles kernels, not timed
+    result, stages = _solve_once(case)  # warm-up: compiles kernels, not timed
     times = []
     for _ in range(args.repeat):
         start = time.perf_counter()
-        result = solve_case(case)
+        result, stages = _solve_once(case)
         times.append(time.perf_counter() - start)
     out = result.scalars()
+    if stages is not None:
+        out["stages"] = stages
     out["elapsed_s"] = statistics.median(times)
     if t.problem != "none":
         out["friction"] = friction_summary(t.friction or Friction.of(t.mu))
@@ -146,7 +153,7 @@ def _solve(args, rerun) -> int:
         from railti.io.hdf5_contact import write_contact_result
 
         write_contact_result(args.out, case, result, field, temperature,
-                             patch=from_case(case, result) if result.x is not None else None)
+                             patch=from_case(case, result) if result.x is not None else None, stages=stages)
         if wear is not None:
             from railti.io.hdf5_wear import write_patch_wear
 
@@ -164,6 +171,18 @@ def _solve(args, rerun) -> int:
             if written:
                 print(f"written: {written}")
     return 0
+
+
+def _solve_once(case):
+    """(ContactResult, None) of a case, or of a case of load stages ([[stage]]) the last
+    stage's result and the per-stage summaries (:func:`railti.model.contact.stages.solve_stages`)."""
+    from railti.model.contact.single import solve_case
+
+    if case.stages:
+        from railti.model.contact.stages import solve_stages
+
+        return solve_stages(case)
+    return solve_case(case), None
 
 
 def check_finite(result) -> None:
@@ -223,6 +242,14 @@ def format_table(out: dict) -> str:
                      f"{out['n_contact']}/{out['n_adhesion']}/{out['n_slip']}", ""))
     if out.get("outer_iterations") is not None:
         rows.append(("outer passes NORM <-> TANG", f"{out['outer_iterations']}", ""))
+    if out.get("stages"):
+        rows.append(("load stages", f"{len(out['stages'])} (the results above: the last)", ""))
+        for st in out["stages"]:
+            outer = f", {st['outer_iterations']} passes" if "outer_iterations" in st else ""
+            rows.append((f"  stage {st['stage']}", f"N {st['force']:.4g}, approach {st['approach']:.4g}, "
+                                                   f"pmax {st['pmax']:.4g}, Fx {st['fx']:.4g}, "
+                                                   f"{st['n_contact']}/{st['n_adhesion']}/{st['n_slip']}{outer}",
+                         "N, m, Pa, N"))
     sub = out.get("subsurface")
     if sub is not None:
         for key, label in (("max_von_mises", "max von Mises"), ("max_tresca", "max Tresca s1-s3")):

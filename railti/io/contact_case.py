@@ -10,8 +10,14 @@ All values SI. Sections and keys (everything else is rejected by name):
                           force is the force on the whole length (force per length = force /
                           length), no approach; the grid is nx × 1 over ±scale·a of Hertz's
                           line contact; needs method "exact" (problem "none" or tangential)
-    [grid]                nx, ny, scale (or scale = [sx, sy]); default 40 × 40 over 1.1 × (a, b)
-    [normal]              force [N] or approach [m]
+    [grid]                nx, ny, scale (or scale = [sx, sy]); default 40 × 40 over 1.1 × (a, b);
+                          or explicitly x0, y0 [m] (the corner of element (0, 0)) and dx, dy [m]
+                          (CONTACT's XL, YL, DX, DY; method "exact"), the quadratic gap on it
+    [normal]              force [N] or approach [m] (none with [[stage]])
+    [[stage]]             load stages (CONTACT's sequence, e.g. spence35): force [N], optional
+                          shift = [wx, wy] [m] (default [tangential] shift); problem = "shift",
+                          method "exact"; each stage from the last one's tractions
+                          (railti.model.contact.stages), at most STAGES_MAX
 
 Plausibility bounds (InputError naming the key, value and bound otherwise):
 
@@ -116,6 +122,8 @@ DEPTH_LIMIT = 0.1                     # m, a subsurface depth (patches are mm, t
 DEPTHS_MAX = 256                      # depths of [subsurface]: one FFT convolution each
 SHEAR_YIELD_LIMITS = (1.0e6, 1.0e10)  # Pa, k of [subsurface]: rail steels 300-600 MPa
 POINTS_MAX = 100_000                  # x × y × depths of [subsurface] points (direct sums)
+ELEMENT_SIZE_LIMITS = (1.0e-7, 1.0e-2)  # m, dx and dy of an explicit [grid]
+STAGES_MAX = 1000                     # [[stage]] tables of a case: each a NORM ↔ TANG solve
 
 
 @dataclass(frozen=True)
@@ -138,6 +146,16 @@ class Grid:
     nx: int = 40
     ny: int = 40
     scale: tuple[float, float] = (1.1, 1.1)
+    # an explicit grid (CONTACT's XL, YL, DX, DY), all four or none: corner of element (0, 0)
+    # and element size [m]; the quadratic gap on it, ``scale`` not used
+    x0: float | None = None
+    y0: float | None = None
+    dx: float | None = None
+    dy: float | None = None
+
+    @property
+    def explicit(self) -> bool:
+        return self.dx is not None
 
 
 @dataclass(frozen=True)
@@ -199,6 +217,16 @@ class ContactCase:
     subsurface: Subsurface | None = None
     temperature: Temperature | None = None
     wear: WearLaw | None = None
+    stages: tuple[Stage, ...] = ()      # [[stage]]: load stages of a shift problem (the last's N above)
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One [[stage]] of a sequence of shift problems: the normal force [N] and the rigid
+    shift (wx, wy) [m] of that stage (each stage from the last one's tractions)."""
+
+    force: float
+    shift: tuple[float, float]
 
 
 def load_contact_case(path: str | Path) -> ContactCase:
@@ -329,13 +357,38 @@ def _grid(top: Table, line: bool = False) -> Grid:
             t.check_number("scale", value, ge=lo, le=hi, why=why)
     nx = t.integer("nx", 40, ge=GRID_MIN, le=4096)
     ny = t.integer("ny", 1, ge=1, le=1) if line else t.integer("ny", 40, ge=GRID_MIN, le=4096)
-    grid = Grid(nx=nx, ny=ny, scale=tuple(scale))
+    grid = Grid(nx=nx, ny=ny, scale=tuple(scale), **_explicit_grid(t, line))
     if grid.nx * grid.ny > GRID_MAX_ELEMENTS:
         raise t.error("nx", f"{grid.nx} × {grid.ny} = {grid.nx * grid.ny} elements; at most "
                             f"{GRID_MAX_ELEMENTS} (512 × 512: NORM and TANG take about a minute "
                             "and a GB there, and a contact patch is resolved with far fewer)")
     t.done()
     return grid
+
+
+def _explicit_grid(t: Table, line: bool) -> dict:
+    """x0, y0, dx, dy [m] of an explicit grid ([grid], all four or none; CONTACT's XL, YL,
+    DX, DY): the corner of element (0, 0) within ±DEPTH_LIMIT, the element size within
+    ELEMENT_SIZE_LIMITS; not with ``scale`` nor a line contact."""
+    keys = ("x0", "y0", "dx", "dy")
+    given = [key for key in keys if t.has(key)]
+    if not given:
+        return {}
+    if len(given) < len(keys):
+        missing = [key for key in keys if key not in given]
+        raise t.error(missing[0], f"an explicit grid needs x0, y0, dx and dy [m]; {', '.join(given)} "
+                                  f"given, {', '.join(missing)} missing")
+    if t.has("scale"):
+        raise t.error("scale", "is the grid's extent over the Hertz ellipse; not used with an explicit "
+                               "grid (x0, y0, dx, dy)")
+    if line:
+        raise t.error("dx", "an explicit grid is not available for a line contact ([geometry] type = \"line\")")
+    lo, hi = ELEMENT_SIZE_LIMITS
+    out = {key: t.number(key, ge=lo, le=hi, why=f"element size [m], {lo:g} … {hi:g} m") for key in ("dx", "dy")}
+    out.update({key: t.number(key, ge=-DEPTH_LIMIT, le=DEPTH_LIMIT,
+                              why=f"corner of the grid [m] from the origin of the gap, within ±{DEPTH_LIMIT:g} m")
+                for key in ("x0", "y0")})
+    return out
 
 
 def _theory_options(t: Table, method: str) -> dict:
@@ -664,6 +717,8 @@ def contact_case_from_dict(data: dict, *, text: str = "", source: str = "") -> C
     material = _materials(top)
     geometry = _geometry(top)
     grid = _grid(top, line=geometry.kind == "line")
+    if top.has("stage"):
+        return _staged_case(top, material, geometry, grid, text, source)
     normal = top.table("normal", required=True)
     if normal.has("force") == normal.has("approach"):
         raise normal.error("force", "give exactly one of force [N] and approach [m]")
@@ -697,10 +752,58 @@ def contact_case_from_dict(data: dict, *, text: str = "", source: str = "") -> C
     if top.has("grid") and subsurface is None and not tangential.on_grid:
         raise top.error("grid", f"section is used only by the grid methods ({', '.join(GRID_METHODS)}; "
                                 "with problem = \"none\": method = \"exact\") and by [subsurface]")
+    if grid.explicit and tangential.method != "exact":
+        raise top.table("grid").error("dx", "an explicit grid (x0, y0, dx, dy) is the grid of NORM and TANG: "
+                                            "method = \"exact\"")
     case = ContactCase(material=material, geometry=geometry, grid=grid, normal_force=force,
                        approach=approach, tangential=tangential, text=text, source=source,
                        subsurface=subsurface, temperature=temperature, wear=wear)
     _check_hertz(case, normal)
+    return case
+
+
+def _staged_case(top: Table, material, geometry: Geometry, grid: Grid, text: str, source: str) -> ContactCase:
+    """A case of [[stage]] tables (CONTACT's sequence of load stages, e.g. its spence35):
+    each stage a shift problem (method "exact", problem "shift") with its own ``force`` [N]
+    and, optionally, ``shift`` = [wx, wy] [m] (default [tangential] shift, else none), from
+    the tractions of the stage before (the first from the unloaded state); the load comes from
+    the stages, so [normal] gives none; on one grid for all stages (explicit, or over ±scale ×
+    the last stage's Hertz ellipse). [subsurface], [temperature] and [wear] are single-stage
+    tables (not with stages)."""
+    from dataclasses import replace
+
+    if geometry.kind == "line":
+        raise top.table("geometry").error("type", "load stages ([[stage]]) are 3-D shift problems; not a line contact")
+    normal = top.table("normal")
+    for key in ("force", "approach"):
+        if normal.has(key):
+            raise normal.error(key, "the load is given per [[stage]] (force [N]); leave it out of [normal]")
+    normal.done()
+    tangential = _tangential(top)
+    t = top.table("tangential")
+    if tangential.problem != "shift" or tangential.method != "exact":
+        raise t.error("problem", "load stages ([[stage]]) are shift problems: problem = \"shift\", method = \"exact\"")
+    if tangential.fx is not None or tangential.fy is not None:
+        raise t.error("fx" if tangential.fx is not None else "fy",
+                      "prescribed forces are not available with load stages ([[stage]]): give shifts")
+    for name in ("subsurface", "temperature", "wear"):
+        if top.has(name):
+            raise top.error(name, "is a single-stage table; not available with load stages ([[stage]])")
+    tables = top.tables("stage")
+    if not 1 <= len(tables) <= STAGES_MAX:
+        raise top.error("stage", f"{len(tables)} stages; give 1 … {STAGES_MAX}")
+    stages = []
+    for st in tables:
+        force = st.number("force", ge=FORCE_LIMITS[0], le=FORCE_LIMITS[1], why="normal force of the stage [N]")
+        shift = _shift(st) or tangential.shift or (0.0, 0.0)
+        st.done()
+        stages.append((st, Stage(force=force, shift=tuple(shift))))
+    top.done()
+    case = ContactCase(material=material, geometry=geometry, grid=grid, normal_force=stages[-1][1].force,
+                       approach=None, tangential=tangential, text=text, source=source,
+                       stages=tuple(stage for _t, stage in stages))
+    for st, stage in stages:
+        _check_hertz(replace(case, normal_force=stage.force), st)
     return case
 
 

@@ -12,7 +12,8 @@ Hertz ``a``, ``b`` as attributes.
 With [subsurface]: ``/subsurface/x``, ``y``, ``z`` [m] (dimension scales) and the (nx, ny, nz)
 fields [Pa] ``sigma_xx`` … ``sigma_yz`` (tension positive, z the depth into the wheel) and the
 derived ``hydrostatic``, ``von_mises``, ``sigma1`` … ``sigma3``, ``tresca``
-(:func:`write_subsurface`). With [temperature]: ``/temperature/x``, ``y`` [m] and the (nx, ny)
+(:func:`write_subsurface`). With [[stage]] (load stages): ``/stages`` (:func:`write_stages`).
+With [temperature]: ``/temperature/x``, ``y`` [m] and the (nx, ny)
 maps ``wheel``, ``rail`` [°C] and ``flash`` [K] (the frictional rise). Each group opens with
 ``xarray.open_dataset(path, group="result")`` (engine h5netcdf; :mod:`railti.io.hdf5_results`).
 """
@@ -34,12 +35,16 @@ UNITS = {"normal_force": "N", "approach": "m", "a": "m", "b": "m", "p0": "Pa", "
 
 
 def write_contact_result(path: str | Path, case, result, subsurface=None, temperature=None,
-                         patch=None) -> None:
+                         patch=None, stages=None) -> None:
     """Write ``result`` (:class:`railti.model.contact.single.ContactResult`) of ``case``
     (:class:`railti.io.contact_case.ContactCase`, whose TOML text is kept), the fields of a
     grid method's ``patch`` (:class:`~railti.model.contact.patch_fields.PatchFields`) and the
-    ``subsurface`` field and the surface ``temperature`` where there are to a new file."""
+    ``subsurface`` field and the surface ``temperature`` where there are to a new file;
+    ``stages``: the per-stage summaries of a case of load stages
+    (:func:`railti.model.contact.stages.solve_stages`), ``/stages`` on the dimension ``stage``."""
     with open_results(path, case.text, "contact") as f:
+        if stages:
+            write_stages(f.create_group("stages"), stages)
         if temperature is not None:
             write_grid(f.create_group("temperature"), temperature.grid.x, temperature.grid.y, {
                 "wheel": (temperature.wheel, "degC"), "rail": (temperature.rail, "degC"),
@@ -57,6 +62,26 @@ def write_contact_result(path: str | Path, case, result, subsurface=None, temper
         attach(ds, [component])
         if patch is not None:
             write_patch(f.create_group("patch"), patch, skip=("temperature", "wear"))
+
+
+#: the variables of /stages: {summary key: units}
+STAGE_UNITS = {"force": "N", "approach": "m", "pmax": "Pa", "fx": "N", "fy": "N", "n_contact": "1",
+               "n_adhesion": "1", "n_slip": "1", "outer_iterations": "1"}
+
+
+def write_stages(group, stages: list[dict]) -> None:
+    """The load stages' summaries: ``stage`` (1, 2, …) the coordinate, each summary value
+    along it, ``shift`` (stage, component: x, y) [m]."""
+    stage = coordinate(group, "stage", [s["stage"] for s in stages])
+    for name, units in STAGE_UNITS.items():
+        if name in stages[0]:
+            ds = group.create_dataset(name, data=np.array([s[name] for s in stages]))
+            ds.attrs["units"] = units
+            attach(ds, [stage])
+    component = coordinate(group, "component", ["x", "y"])
+    ds = group.create_dataset("shift", data=np.array([s["shift"] for s in stages], dtype=float))
+    ds.attrs["units"] = "m"
+    attach(ds, [stage, component])
 
 
 def write_subsurface(group, field) -> None:

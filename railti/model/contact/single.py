@@ -51,7 +51,8 @@ def case_theory(case) -> TangentialTheory:
 def case_surface(case, h: hertz.HertzSolution):
     """The case's grid with its quadratic gap (a :class:`~railti.model.contact.problem.Surface`
     to be solved with the case's force or approach): nx × ny over ±scale·(a, b) of the Hertz
-    ellipse ``h``, or for a line contact nx × 1 over ±scale_x·a, the strip the line's length."""
+    ellipse ``h``, or the explicit grid of [grid] x0, y0, dx, dy, or for a line contact nx × 1
+    over ±scale_x·a, the strip the line's length."""
     if case.geometry.kind == "line":
         from railti.model.contact.grid import Grid
         from railti.model.contact.problem import Surface
@@ -59,6 +60,13 @@ def case_surface(case, h: hertz.HertzSolution):
         half = case.grid.scale[0] * h.a
         grid = Grid(-half, -h.b, 2.0 * half / case.grid.nx, 2.0 * h.b, case.grid.nx, 1)
         return Surface(grid, grid.quadratic_gap(h.A, 0.0), force=case.normal_force)
+    if case.grid.explicit:                       # CONTACT's XL, YL, DX, DY
+        from railti.model.contact.grid import Grid
+        from railti.model.contact.problem import Surface
+
+        g = case.grid
+        grid = Grid(g.x0, g.y0, g.dx, g.dy, g.nx, g.ny)
+        return Surface(grid, grid.quadratic_gap(h.A, h.B), force=case.normal_force, approach=case.approach)
     return Ellipse.of(h).surface(case.grid.nx, case.grid.ny, tuple(case.grid.scale),
                                  force=case.normal_force, approach=case.approach)
 
