@@ -94,3 +94,26 @@ def test_similar_materials_make_one_pass(setting):
     ref = _single(st, steel, 10)
     bound = MU * ref.normal_force
     assert abs(st.tangential.fx - ref.fx) < 1e-5 * bound
+
+
+def test_scenario_takes_dissimilar_materials():
+    # [contact] G, nu: a number (both bodies, the default 8.2e10 / 0.28) or [wheel, rail];
+    # the run's ContactMaterial then has Kalker's K of the two, by hand: K = G/4 ((1 − 2ν₁)/G₁
+    # − (1 − 2ν₂)/G₂), G = 2/(1/G₁ + 1/G₂) (Kalker 1990, CONTACT's user guide: AK)
+    from scenario_ref import scenario_text
+
+    from railti.errors import InputError
+    from railti.io.scenario_file import parse_scenario_text
+    from railti.model.run.simulation import Simulation
+
+    sc = parse_scenario_text(scenario_text(contact="G = [2.6e10, 8.0e10]\nnu = [0.34, 0.28]"))
+    c = sc.contact
+    assert (c.G, c.G_rail, c.nu, c.nu_rail) == (2.6e10, 8.0e10, 0.34, 0.28)
+    g1, g2, n1, n2 = 2.6e10, 8.0e10, 0.34, 0.28
+    G = 2.0 / (1.0 / g1 + 1.0 / g2)
+    assert Simulation(sc).material.K == pytest.approx(0.25 * G * ((1 - 2 * n1) / g1 - (1 - 2 * n2) / g2), rel=1e-12)
+    same = parse_scenario_text(scenario_text(contact="G = 8.1e10")).contact
+    assert same.G == 8.1e10 and same.G_rail is None and same.nu_rail is None
+    for bad, key in (("G = [2.6e10]", "G"), ("G = [2.6e10, 1.0]", "G"), ("nu = [0.3, 0.5]", "nu")):
+        with pytest.raises(InputError, match=rf"\[contact\] {key}"):
+            parse_scenario_text(scenario_text(contact=bad))

@@ -17,7 +17,8 @@ The built-in default is ``railti/data/scenarios/default.toml``, which documents 
                         (railti.model.contact.tangential: "fastsim", "linear",
                         "vermeulen-johnson", "shen-hedrick-elkins"); mu (> 0);
                         fastsim_grid = [nx, ny]; lateral_range, table_step [m];
-                        material G [Pa], nu; exact_wheelsets = [1, ...] (NORM +
+                        material G [Pa], nu (each a number or [wheel, rail]:
+                        dissimilar materials); exact_wheelsets = [1, ...] (NORM +
                         transient TANG on these, numbered from the front),
                         exact_element_size [m], exact_substeps; friction_law with its
                         keys as in railti contact's [tangential] (a slip-velocity law of
@@ -44,6 +45,9 @@ The built-in default is ``railti/data/scenarios/default.toml``, which documents 
     [wear]              optional: the wear law and the run's wear maps (railti.io.wear_table:
                         law and its keys, every, rail_dx, rail_dy, wheel_cells, wheel_dy);
                         needs tangential = "fastsim" (exact_wheelsets: TANG's wear there)
+    [temperature], [subsurface]  optional, railti wheelset's keys: the surface temperatures and the
+                        subsurface maxima of every recorded patch (railti.model.run.patches);
+                        need tangential = "fastsim" (exact_wheelsets: TANG's patches there)
 """
 
 from __future__ import annotations
@@ -101,6 +105,8 @@ class ContactOptions:
     table_step: float = 2.5e-4
     G: float = 8.2e10
     nu: float = 0.28
+    G_rail: float | None = None    # dissimilar materials (G = [wheel, rail]): the rail's (None: G)
+    nu_rail: float | None = None
     exact_wheelsets: tuple[int, ...] = ()   # 0-based; NORM + transient TANG on these
     exact_element_size: float = 5e-4
     exact_substeps: int = 1
@@ -217,9 +223,7 @@ def _contact(t: Table, n_wheelsets: int) -> ContactOptions:
         lateral_range=t.number("lateral_range", d.lateral_range, gt=0.001, le=0.015,
                                why="tabulated lateral shift of the wheelset [m]"),
         table_step=t.number("table_step", d.table_step, gt=1e-5, le=1e-3),
-        G=t.number("G", d.G, ge=MODULUS_LIMITS[0], le=MODULUS_LIMITS[1],
-                   why="shear modulus [Pa]; wheel and rail steel: 8.1e10"),
-        nu=t.number("nu", d.nu, ge=0.0, lt=0.5, why="Poisson's ratio"),
+        **_materials(t, d),
         friction=friction, **_slope_reduction(t, tangential), **_exact(t, d, n_wheelsets, mu, friction))
     t.done()
     # after _exact, which names TANG's need for friction when there are exact wheelsets
@@ -258,6 +262,24 @@ def _slope_reduction(t: Table, tangential: str) -> dict:
     from railti.io.contact_case import _slope_reduction as read
 
     return read(t, tangential)
+
+
+def _materials(t: Table, d: ContactOptions) -> dict:
+    """G [Pa] and nu of [contact]: each a number (both bodies) or [wheel, rail] (dissimilar
+    materials: the exact wheelsets' NORM ↔ TANG outer loop; the table's Hertz and FASTSIM take
+    the combined constants)."""
+    out = {}
+    for key, default, bounds, why in (
+            ("G", d.G, dict(ge=MODULUS_LIMITS[0], le=MODULUS_LIMITS[1]),
+             "shear modulus [Pa]; wheel and rail steel: 8.1e10"),
+            ("nu", d.nu, dict(ge=0.0, lt=0.5), "Poisson's ratio")):
+        raw = t.raw(key, default)
+        if isinstance(raw, list):
+            wheel, rail = (t.check_number(key, value, why=why, **bounds) for value in t.numbers(key, length=2))
+            out.update({key: wheel, f"{key}_rail": rail})
+        else:
+            out[key] = t.check_number(key, raw, why=why, **bounds)
+    return out
 
 
 def _exact(t: Table, d: ContactOptions, n_wheelsets: int, mu: float, friction) -> dict:

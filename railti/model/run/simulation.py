@@ -438,7 +438,8 @@ class Simulation:
         t0 = time.perf_counter()
         self.scenario = scenario
         c = scenario.contact
-        self.material = ContactMaterial.of(Material.from_G_nu(c.G, c.nu), Material.from_G_nu(c.G, c.nu))
+        self.material = ContactMaterial.of(Material.from_G_nu(c.G, c.nu), Material.from_G_nu(
+            c.G if c.G_rail is None else c.G_rail, c.nu if c.nu_rail is None else c.nu_rail))
         self.wheel_track = _wheel_track(scenario)
         self.table = build_table(self.wheel_track, self.material, c.lateral_range, c.table_step,
                                  c.normal, c.fit_approach)
