@@ -9,7 +9,10 @@ Outputs: an HDF5 file (--out) with /time, /vehicle/q, /vehicle/qd, /contact/forc
 /contact/creepage, /contact/position, /contact/normal, /contact/y_over_q,
 /contact/in_contact, /contact/patch/pressure (every [output] patch_every steps),
 /contact/frictional_power (per patch), /rail/deflection, and with a [wear] table the rails' and
-wheels' wear maps under /wear (railti/model/run/wear.py; the JSON adds "wear"); a Rerun recording (--rerun FILE.rrd, every --rerun-every steps; open it
+wheels' wear maps under /wear (railti/model/run/wear.py; the JSON adds "wear"), with
+[temperature] / [subsurface] each recorded patch's surface temperatures of both bodies and the
+subsurface maxima (/contact/patch/temperature, max_*, …, and in /contact/exact_patch; only on
+the recorded steps); a Rerun recording (--rerun FILE.rrd, every --rerun-every steps; open it
 with `rerun FILE.rrd`); and a run summary: the assessment after EN 14363:2016
 (railti.model.run.evaluation: ΣY_2m against Prud'homme, Y/Q against Nadal with the wheel
 profile's flange angle, ΔQ/Q0, quasi-static forces in curves, car-body accelerations,
