@@ -27,7 +27,9 @@ per wheel of an exact wheelset, solved as a left-type wheel (the right wheel mir
    influence of, the previous step's tractions (shifted onto the new grid when the patch
    moves over the profile): ``substeps`` steps of rolling distance V·Δt/substeps each. At the
    first step of a run the tractions start from the steady-state solution, then marched by
-   transient steps until the forces settle, so the run starts in steady rolling.
+   transient steps until the forces settle, so the run starts in steady rolling. For
+   dissimilar materials (K ≠ 0) each TANG solve is CONTACT's NORM ↔ TANG outer loop
+   (:func:`_coupled`): NORM then sees the tractions' normal displacement, TANG the pressure's.
 
 A wheel whose search finds no penetration carries no force and is flagged (``in_contact``
 False). TANG is the registry's "exact" theory (:mod:`railti.model.contact.tangential`), each
