@@ -6,7 +6,9 @@ Problems (steady rolling, creepage given, so each pass is one NORM and one TANG 
 * bentall: CONTACT's 2-D aluminium-on-steel roller (216 × 1 elements, K = 0.1002, χ = 180°,
   μ = 0.05, ξ = 4.294e-4: bentall.inp case 4's free-rolling creepage);
 * hertz 64²: a circular Hertz patch (A = B = 1 /m, Fn = 100 kN) of aluminium on steel,
-  ±1.1 a, μ = 0.3, ξ = 1e-3 (mid-curve).
+  ±1.1 a, μ = 0.3, ξ = 1e-3 (mid-curve);
+* the run's exact wheel (search, gap, NORM, TANG of railti.model.wheel_rail.exact_wheelsets),
+  steady and one transient step: approach prescribed, so each pass is a NORM and a TANG solve.
 
 Per problem: the median wall time after a warm-up (JIT, kernel spectra excluded) of K = 0
 (the same G and ν, K set to 0), of one pass with K ≠ 0 (max_outer = 1) and of the outer loop,
@@ -61,11 +63,71 @@ def main():
         records.append({"problem": name, "k0_s": t0, "one_pass_s": t1, "outer_s": t_outer,
                         "passes": passes, "outer_over_one_pass": t_outer / t1,
                         "outer_over_k0": t_outer / t0})
+    rows += _run_patch(records)
     load = os.getloadavg()
     print(f"load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (2 cores)")
     print_table(["problem", "K=0 [ms]", "1 pass [ms]", "outer [ms]", "passes", "outer/1 pass", "outer/K=0"], rows)
     path = write_json("bench_dissimilar", {"load_average": list(load), "results": records})
     print(f"written: {path}")
+
+
+def _run_patch(records: list) -> list:
+    """The run's exact wheel (railti.model.wheel_rail.exact_wheelsets): the left wheel of an
+    S1002/UIC60 wheelset 2 mm off centre at 60 kN, 1 mm elements; a steady solve, and one
+    transient step (1e-4 s at 30 m/s) from the settled state of the same material (a run's
+    step: its loop starts from the last step's tractions) — steel on steel (K = 0), aluminium
+    on steel with one pass (the run before the outer loop) and with the loop."""
+    import sys
+    from dataclasses import replace
+    from pathlib import Path
+
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from mbench_ref import track as mbench_track
+
+    import railti.model.wheel_rail.exact_wheelsets as ec
+    from railti.model.wheel_rail.forces import ContactSettings, solve_wheelset
+    from railti.model.wheel_rail.search import Motion, Pose
+
+    track, V = mbench_track(), 30.0
+    motion = Motion(speed=V, pitch_rate=V / 0.46 * 1.001)
+    pose = solve_wheelset(track, ALU_STEEL, Pose(0.002, 0.0, 0.0, 0.0), motion,
+                          ContactSettings(normal="hertz", tangential="fastsim", element_size=1e-3),
+                          vertical_force=60e3, wheels=("left",))["left"].pose
+    job = ec.WheelJob(pose=pose, velocity=np.array([V, 0.0, 0.0]), omega=np.array([0.0, motion.pitch_rate, 0.0]),
+                      wheel=ec._WheelSamples(track.wheel, None, 0.0, 0, 1.0),
+                      rail=ec._RailSamples(track.rail, None, 0.0, 1.0), previous=[], name="w", speed=V)
+    settings = ec.ExactSettings(wheelsets=(0,), element_size=1e-3, mu=0.3)
+    materials = {"k0": uncoupled(ALU_STEEL), "coupled": ALU_STEEL}
+    settled = {}
+    for key, material in materials.items():
+        settled[key] = ec.solve_exact_wheels(track, material, [job], settings, mode="settle", dt=1e-4)[0]
+        for p in settled[key]:
+            p.previous = None
+
+    def run(key, mode, one_pass=False):
+        this = replace(job, previous=settled[key] if mode == "transient" else [])
+        if not one_pass:
+            return ec.solve_exact_wheels(track, materials[key], [this], settings, mode=mode, dt=1e-4)
+        original = ec._coupled      # the run before the outer loop: K ≠ 0 in TANG only
+        ec._coupled = lambda st, n, m, solve, start=None: (n, solve(n, None))
+        try:
+            return ec.solve_exact_wheels(track, materials[key], [this], settings, mode=mode, dt=1e-4)
+        finally:
+            ec._coupled = original
+
+    rows = []
+    for mode in ("steady", "transient"):
+        t0, _ = time_call(lambda: run("k0", mode))
+        t1, _ = time_call(lambda: run("coupled", mode, one_pass=True))
+        t_outer, _ = time_call(lambda: run("coupled", mode))
+        passes = run("coupled", mode)[0][0].tangential.outer_iterations
+        name = f"run's exact wheel, {mode}"
+        rows.append([name, t0 * 1e3, t1 * 1e3, t_outer * 1e3, passes, t_outer / t1, t_outer / t0])
+        records.append({"problem": name, "k0_s": t0, "one_pass_s": t1, "outer_s": t_outer, "passes": passes,
+                        "outer_over_one_pass": t_outer / t1, "outer_over_k0": t_outer / t0})
+    return rows
 
 
 if __name__ == "__main__":

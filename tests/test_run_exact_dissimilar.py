@@ -83,6 +83,29 @@ def test_exact_wheel_with_dissimilar_materials_is_the_coupled_single_patch(setti
     assert abs(one.normal_force - ref.normal_force) > 1e-4 * ref.normal_force
 
 
+def test_a_step_from_the_last_one_starts_the_loop_from_its_tractions(setting):
+    # a transient step after the settled first step: the run's loop starts from the last
+    # step's tractions (CONTACT's IESTIM; measured 3 passes instead of 5 from the cold start)
+    # and ends at railti contact's coupled transient solve from those tractions, cold-started.
+    # Both at the run's TANG tolerance (exact_wheelsets._TANG_TOL = 1e-4: from a traction
+    # state TANG's own tolerance moves Fy by 3e-5 μN between 1e-4 and railti contact's 1e-8,
+    # more than the loop's start does): measured 4e-8 N, 2e-8 μN apart, the tolerances above
+    from dataclasses import replace
+
+    track, material, job = setting
+    settings = ec.ExactSettings(wheelsets=(0,), element_size=1e-3, mu=MU)
+    (first,) = ec.solve_exact_wheels(track, material, [job], settings, mode="settle", dt=DT)[0]
+    first.previous = None
+    (st,) = ec.solve_exact_wheels(track, material, [replace(job, previous=[first])], settings,
+                                  mode="transient", dt=DT)[0]
+    assert st.grid == first.grid                        # the same pose: the same lattice
+    ref = theory("exact", max_outer=10, tol=ec._TANG_TOL).solve(ContactProblem(
+        Surface(st.grid, st.gap, approach=0.0), material, MU,
+        Kinematics(creepage=st.creepage, speed=st.speed, problem="transient", dt=DT, previous=first.tangential.solution)))
+    assert st.tangential.outer_iterations < ref.outer_iterations
+    _agree(st, ref)
+
+
 def test_similar_materials_make_one_pass(setting):
     # K = 0: no outer loop (outer_iterations None as railti contact's), the same answer as the
     # single-patch solve (NORM and TANG once)

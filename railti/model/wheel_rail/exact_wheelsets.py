@@ -469,7 +469,7 @@ def _tangential(track, job: WheelJob, p: Patch, st: PatchState, material, settin
             previous = _previous_traction(st, settings.mu)
             for _ in range(settings.substeps):
                 normal, res = _coupled(st, normal, material, lambda n, _w: _tang_step(
-                    n, material, settings, st, dt / settings.substeps, previous))
+                    n, material, settings, st, dt / settings.substeps, previous), start=previous)
                 previous = res.solution
         else:
             normal, res = _coupled(st, normal, material, lambda n, w: _TANG.solve(ContactProblem(
@@ -520,7 +520,7 @@ def _settle(normal, material, settings, st, sol: ContactResult, dt_sub: float):
     for _ in range(_SETTLE_STEPS):
         previous = sol.solution
         normal, nxt = _coupled(st, normal, material,
-                               lambda n, _w: _tang_step(n, material, settings, st, dt_sub, previous))
+                               lambda n, _w: _tang_step(n, material, settings, st, dt_sub, previous), start=previous)
         change = math.hypot(nxt.fx - sol.fx, nxt.fy - sol.fy) / scale
         sol = nxt
         if change < _SETTLE_TOL:
@@ -528,13 +528,15 @@ def _settle(normal, material, settings, st, sol: ContactResult, dt_sub: float):
     return normal, sol
 
 
-def _coupled(st: PatchState, normal, material: ContactMaterial, solve) -> tuple:
+def _coupled(st: PatchState, normal, material: ContactMaterial, solve, start=None) -> tuple:
     """(NORM's solution, TANG's result) of one tangential solve ``solve(normal, warm) ->
     ContactResult`` (warm: the last pass's TANG solution or None) on the patch ``st``: for
     dissimilar materials (K ≠ 0) CONTACT's outer loop NORM ↔ TANG (approach prescribed: the
     gap holds it) from ``normal``, to CONTACT's tolerance and MAXOUT
-    (:func:`~railti.model.contact.tangential.tang_coupled.solve_coupled`); K = 0: ``normal``
-    and one solve."""
+    (:func:`~railti.model.contact.tangential.tang_coupled.solve_coupled`); with ``start``
+    (the tractions of the step before on this grid: a TANG solution) the loop starts from
+    them and ``normal``'s pressure (CONTACT's IESTIM: the first pass is compared with them, so
+    one pass may do); K = 0: ``normal`` and one solve."""
     if material.K == 0.0:
         return normal, solve(normal, None)
     from railti.model.contact.tangential.tang_coupled import solve_coupled
@@ -545,7 +547,11 @@ def _coupled(st: PatchState, normal, material: ContactMaterial, solve) -> tuple:
         last.append(solve(n, warm))
         return last[-1].solution
 
-    c = solve_coupled(st.grid, st.gap, material, tangential, approach=0.0, first=normal, normal_tol=_NORM_TOL)
+    if start is None:
+        c = solve_coupled(st.grid, st.gap, material, tangential, approach=0.0, first=normal, normal_tol=_NORM_TOL)
+    else:
+        c = solve_coupled(st.grid, st.gap, material, tangential, approach=0.0, normal_tol=_NORM_TOL,
+                          start=(normal.pressure, start.px, start.py))
     return c.normal, replace(last[-1], outer_iterations=c.outer_iterations)
 
 
