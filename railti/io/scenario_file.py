@@ -17,7 +17,8 @@ The built-in default is ``railti/data/scenarios/default.toml``, which documents 
                         (railti.model.contact.tangential: "fastsim", "linear",
                         "vermeulen-johnson", "shen-hedrick-elkins"); mu (> 0);
                         fastsim_grid = [nx, ny]; lateral_range, table_step [m];
-                        material G [Pa], nu; exact_wheelsets = [1, ...] (NORM +
+                        material G [Pa], nu (each a number or [wheel, rail]:
+                        dissimilar materials); exact_wheelsets = [1, ...] (NORM +
                         transient TANG on these, numbered from the front),
                         exact_element_size [m], exact_substeps; friction_law with its
                         keys as in railti contact's [tangential] (a slip-velocity law of
@@ -44,6 +45,9 @@ The built-in default is ``railti/data/scenarios/default.toml``, which documents 
     [wear]              optional: the wear law and the run's wear maps (railti.io.wear_table:
                         law and its keys, every, rail_dx, rail_dy, wheel_cells, wheel_dy);
                         needs tangential = "fastsim" (exact_wheelsets: TANG's wear there)
+    [temperature], [subsurface]  optional, railti wheelset's keys: the surface temperatures and the
+                        subsurface maxima of every recorded patch (railti.model.run.patches);
+                        need tangential = "fastsim" (exact_wheelsets: TANG's patches there)
 """
 
 from __future__ import annotations
@@ -63,6 +67,7 @@ from railti.model.contact.tangential import names
 from railti.model.materials import MODULUS_LIMITS
 
 if TYPE_CHECKING:
+    from railti.io.contact_case import Subsurface, Temperature
     from railti.model.profiles import Profile
     from railti.model.track.definition import Track
     from railti.model.vehicle.layout import TwoBogieLayout
@@ -100,6 +105,8 @@ class ContactOptions:
     table_step: float = 2.5e-4
     G: float = 8.2e10
     nu: float = 0.28
+    G_rail: float | None = None    # dissimilar materials (G = [wheel, rail]): the rail's (None: G)
+    nu_rail: float | None = None
     exact_wheelsets: tuple[int, ...] = ()   # 0-based; NORM + transient TANG on these
     exact_element_size: float = 5e-4
     exact_substeps: int = 1
@@ -149,6 +156,8 @@ class Scenario:
     source: str = ""
     text: str = ""
     wear: "RunWear | None" = None
+    temperature: "Temperature | None" = None     # [temperature]: the recorded patches' surface temperature
+    subsurface: "Subsurface | None" = None       # [subsurface]: the recorded patches' subsurface maxima
 
     @property
     def duration(self) -> float:
@@ -214,9 +223,7 @@ def _contact(t: Table, n_wheelsets: int) -> ContactOptions:
         lateral_range=t.number("lateral_range", d.lateral_range, gt=0.001, le=0.015,
                                why="tabulated lateral shift of the wheelset [m]"),
         table_step=t.number("table_step", d.table_step, gt=1e-5, le=1e-3),
-        G=t.number("G", d.G, ge=MODULUS_LIMITS[0], le=MODULUS_LIMITS[1],
-                   why="shear modulus [Pa]; wheel and rail steel: 8.1e10"),
-        nu=t.number("nu", d.nu, ge=0.0, lt=0.5, why="Poisson's ratio"),
+        **_materials(t, d),
         friction=friction, **_slope_reduction(t, tangential), **_exact(t, d, n_wheelsets, mu, friction))
     t.done()
     # after _exact, which names TANG's need for friction when there are exact wheelsets
@@ -255,6 +262,24 @@ def _slope_reduction(t: Table, tangential: str) -> dict:
     from railti.io.contact_case import _slope_reduction as read
 
     return read(t, tangential)
+
+
+def _materials(t: Table, d: ContactOptions) -> dict:
+    """G [Pa] and nu of [contact]: each a number (both bodies) or [wheel, rail] (dissimilar
+    materials: the exact wheelsets' NORM ↔ TANG outer loop; the table's Hertz and FASTSIM take
+    the combined constants)."""
+    out = {}
+    for key, default, bounds, why in (
+            ("G", d.G, dict(ge=MODULUS_LIMITS[0], le=MODULUS_LIMITS[1]),
+             "shear modulus [Pa]; wheel and rail steel: 8.1e10"),
+            ("nu", d.nu, dict(ge=0.0, lt=0.5), "Poisson's ratio")):
+        raw = t.raw(key, default)
+        if isinstance(raw, list):
+            wheel, rail = (t.check_number(key, value, why=why, **bounds) for value in t.numbers(key, length=2))
+            out.update({key: wheel, f"{key}_rail": rail})
+        else:
+            out[key] = t.check_number(key, raw, why=why, **bounds)
+    return out
 
 
 def _exact(t: Table, d: ContactOptions, n_wheelsets: int, mu: float, friction) -> dict:
@@ -315,6 +340,30 @@ def _out_of_round(t: Table, n_wheelsets: int) -> OutOfRound:
                    phase=t.number("phase", 0.0))
     t.done()
     return o
+
+
+def _patch_fields(top: Table, contact: ContactOptions) -> tuple:
+    """[temperature] and [subsurface] (``railti wheelset``'s keys: the bodies' thermal
+    constants; depths = [...] or z_max and nz, k): the surface temperature and the subsurface
+    maxima of every recorded patch (:mod:`railti.model.run.patches`), each None without its
+    table; they need the per-element fields: [contact] tangential = "fastsim" (the exact
+    wheelsets have TANG's)."""
+    from railti.io.contact_case import read_subsurface, read_temperature
+
+    out = []
+    for name, key, read in (("temperature", "bulk", read_temperature),
+                            ("subsurface", "depths", lambda t: read_subsurface(t, points=False))):
+        if not top.has(name):
+            out.append(None)
+            continue
+        t = top.table(name)
+        if contact.tangential != "fastsim":
+            raise t.error(next(iter(t.data), key),
+                          f"the recorded patches' {name} needs the tractions and power of every element: "
+                          f"[contact] tangential = \"fastsim\" (with or without exact_wheelsets; the "
+                          f"scenario has tangential = {contact.tangential!r})")
+        out.append(read(t))
+    return tuple(out)
 
 
 def parse_scenario(data: dict, source: str = "<scenario>", base: Path = Path("."),
@@ -399,6 +448,7 @@ def parse_scenario(data: dict, source: str = "<scenario>", base: Path = Path("."
     if wear is not None and type(contact.friction).__name__ == "FrictionAcrossProfile":
         raise top.table("contact").error("mu_profile", "with [wear]: the wear recorder's FASTSIM takes one "
                                          "μ per patch, not μ per strip; not supported")
+    temperature, subsurface = _patch_fields(top, contact)
     top.done()
     extent = _Extent(speed, dt, distance, start - half_length, start + distance + half_length)
     _check_extent(extent, rt, ot, output, top.table("track"), track)
@@ -407,7 +457,8 @@ def parse_scenario(data: dict, source: str = "<scenario>", base: Path = Path("."
     return Scenario(name=name, vehicle_layout=layout, speed=speed, track=track, wheel=wheel, rail=rail,
                     rail_inclination=inclination, wheel_profile=wheel_profile, rail_profile=rail_profile, flange_back_distance=fbd, flange_back_position=fbp,
                     gauge_height=gauge_height, contact=contact, corrugation=corrugation, out_of_round=oor,
-                    run=run, output=output, base=base, source=source, text=text, wear=wear)
+                    run=run, output=output, base=base, source=source, text=text, wear=wear,
+                    temperature=temperature, subsurface=subsurface)
 
 
 @dataclass(frozen=True)
