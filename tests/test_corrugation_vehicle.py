@@ -11,6 +11,19 @@ Where the expected values come from:
 * the scenario: the vehicle's front wheelset run_in before the section at t = 0 and its rear
   one run_out past it at the end (the vehicle's geometry, arithmetic), the section on a
   sleeper;
+* the braked vehicle (braking_force F_b): each wheelset's brake torque is −F_b·r/n and the
+  vehicle's d'Alembert force M·a = F_b balances it (railti.model.corrugation.braking), so in
+  the steady start every wheel's longitudinal creep force is −F_b/(2n) (n wheelsets, both
+  wheels alike on tangent track) within the start's residual (10 N and 10 N m per body: a
+  wheelset's spin moment of 10 N m is 22 N at r = 0.46 m, so 25 N per wheel); over the run
+  the bodies oscillate about that balance, so the time mean of the wheels' sum is F_b within
+  1 % (measured 0.15 % over the passage, 0.13 % over 400 steps) and each wheel's mean its
+  share within 1 % (measured 0.68 % over the passage: the trailing wheelset of each bogie
+  brakes 0.7 % more than the leading one in the mean, a split the start does not have);
+  the followed rail's wear over the run is the energy law's c·Σ P·dt over its wheels' patches'
+  frictional power P (the run's own FASTSIM) — the recorder's FASTSIM march is a second
+  solve of the same patches, held over each step: 1e-3 (measured 4e-4) — and the braking
+  raises it;
 * every wheel's wear lands on the section (slow): on smooth tangent rail each wheel wears its
   rail uniformly along the run in the steady state, and every wheel rolls the run's distance
   D, the section's length L of it, so the section's band holds L/D of the rail's wear in the
@@ -128,6 +141,7 @@ def test_scenario_puts_the_vehicle_before_the_section_and_runs_it_past(tmp_path)
     (lambda t: t + "exact_wheelsets = [5]\n", "[vehicle] exact_wheelsets: must be a list of distinct wheelset numbers 1..4"),
     (lambda t: t + '[curve]\nradius = 300.0\nmodel = "linear"\n', "[curve] model: is a setting of the wheelset passage"),
     (lambda t: t + 'rail = "left"\n[curve]\nradius = 300.0\n', "[vehicle] rail: in a [curve] the followed rail"),
+    (lambda t: t + "braking_force = 1.0e6\n", "[vehicle] braking_force"),
 ])
 def test_vehicle_keys_are_checked(tmp_path, capsys, edit, expected):
     """Exit 2 naming the table and key, before the run is built."""
@@ -189,3 +203,70 @@ def test_vehicle_campaign_in_a_curve(tmp_path, capsys):
     with h5py.File(tmp_path / "c.h5", "r") as f:
         assert f.attrs["passage"] == "vehicle"
         np.testing.assert_allclose(f["/wheel_load"], [state["Q"]], rtol=1e-12)
+
+
+def braked_state(tmp_path, force: float, source: str = "none"):
+    from railti.model.corrugation.campaign import Campaign
+
+    case = case_of(vehicle_case(tmp_path, f"braking_force = {force!r}\n", source=source))
+    campaign = Campaign(case)
+    return case, campaign, campaign.model.state(27.0)
+
+
+class _Longitudinal:
+    """Every wheel's longitudinal creep force [N] and every wheel's frictional power [W] per step."""
+
+    def __init__(self):
+        self.fx, self.power = [], []
+
+    def open(self, sim):
+        pass
+
+    def add(self, record):
+        self.fx.append(record.force[:, 0].copy())
+        self.power.append(record.patch_power.sum(axis=1).copy())
+
+    def close(self, completed):
+        pass
+
+
+def test_braked_vehicle_creep_forces_carry_the_brake_force(tmp_path):
+    """40 kN of braking on the tiny coach (44 482 kg: 0.9 m/s²): the steady start at the force
+    that failed before (the module docstring's expectations), then 400 steps of its run."""
+    force = 40000.0
+    _case, _campaign, state = braked_state(tmp_path, force)
+    trace = _Longitudinal()
+    summary = state.sim.run(trace, y0=state.y0, n_steps=400)
+    assert summary.error is None
+    fx = np.array(trace.fx)
+    share = -force / fx.shape[1]
+    np.testing.assert_allclose(fx[0], share, rtol=0, atol=25.0)
+    assert fx.mean(axis=0).sum() == pytest.approx(-force, rel=0.01)
+
+
+@pytest.mark.slow
+def test_braked_vehicle_passage_share_and_wear(tmp_path):
+    """The whole passage of the tiny coach braked by 40 kN on smooth rail: each wheel's mean
+    creep force is its share, the rail's wear the energy law's c·Σ P·dt, and more than the
+    unbraked passage's (the module docstring)."""
+    from railti.io.wear_table import RunWear
+    from railti.model.run.observer import Observers
+    from railti.model.run.wear import WearRecorder
+
+    worn = {}
+    for force in (0.0, 40000.0):
+        case, _campaign, state = braked_state(tmp_path, force)
+        vs = case.setup.vehicle
+        recorder = WearRecorder(RunWear(case.setup.law, every=1, rail_dx=vs.element_size, rail_dy=vs.cell_width))
+        trace = _Longitudinal()
+        summary = state.sim.run(Observers([recorder, trace]), y0=state.y0)
+        assert summary.error is None
+        fx, power = np.array(trace.fx), np.array(trace.power)
+        worn[force] = recorder.worn["rail"][0]
+        if force:
+            share = -force / fx.shape[1]
+            np.testing.assert_allclose(fx.mean(axis=0), share, rtol=0.01)
+            assert fx.mean(axis=0).sum() == pytest.approx(-force, rel=0.01)
+        energy = case.setup.law.coefficient * power[:-1, 0::2].sum() * state.sim.dt     # left wheels
+        assert worn[force] == pytest.approx(energy, rel=1e-3)
+    assert worn[40000.0] > 2.0 * worn[0.0]

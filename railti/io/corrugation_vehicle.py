@@ -15,6 +15,9 @@ passage = "vehicle"`` and its ``[vehicle]`` table, read into a
                                    # in a [curve] its rail = "low" | "high" says it)
     wheelset = 1                   # whose steady contact (load, patch) and force are reported
     tractive_force = 0.0           # N on the car body (a hauled load): a traction creepage
+    braking_force = 0.0            # N at the rails, shared equally by the wheelsets' brake
+                                   # torques (< 0: traction, a driven vehicle); the vehicle
+                                   # decelerates at braking_force / mass (its d'Alembert force)
     window = 12.0                  # m, each bogie's FE track window
     [curve]                        # optional: radius, cant, rail = "low" | "high", wheelset
 
@@ -54,6 +57,7 @@ def read_vehicle_passage(top: Table, *, mu: float, element_size: float, section_
     from railti.model.corrugation.curving import RAILS as CURVE_RAILS, Curve
     from railti.model.corrugation.vehicle_passage import DEFAULT_TIME_STEP, RAILS, WINDOW, VehicleSetup
     from railti.model.vehicle.analysis import CANT_BASE, MIN_RADIUS
+    from railti.model.vehicle.rigid_body import GRAVITY
 
     t = top.table("vehicle")
     file = t.string("file", None) if t.has("file") else None
@@ -68,7 +72,11 @@ def read_vehicle_passage(top: Table, *, mu: float, element_size: float, section_
     time_step = t.number("time_step", DEFAULT_TIME_STEP, gt=1.0e-6, le=1.0e-3, why="the run's time step [s]")
     wheelset = t.integer("wheelset", 1, ge=1, le=n)
     force = t.number("tractive_force", 0.0, ge=0.0, le=5.0e5,
-                     why="a drawbar force on the car body [N] (traction only: a running resistance)")
+                     why="a drawbar force on the car body [N] (a hauled load; for braking give braking_force)")
+    weight = layout.total_mass() * GRAVITY
+    braking = t.number("braking_force", 0.0, ge=-0.5 * weight, le=0.5 * weight,
+                       why="the brake force at the rails [N], shared by the wheelsets (< 0: traction); "
+                           "at most half the vehicle's weight (a deceleration of g/2)")
     window = t.number("window", WINDOW, gt=4.0, le=100.0, why="each bogie's FE track window [m]")
     curve_t = top.table("curve")
     curve = None
@@ -93,7 +101,7 @@ def read_vehicle_passage(top: Table, *, mu: float, element_size: float, section_
         rail = t.string("rail", "left", choices=RAILS)
     t.done()
     vs = VehicleSetup(vehicle=file, time_step=time_step, exact_wheelsets=tuple(sorted(exact)), rail=rail,
-                      wheelset=wheelset, tractive_force=force, track=dumps_toml({"track": track_data}),
+                      wheelset=wheelset, tractive_force=force, braking_force=braking, track=dumps_toml({"track": track_data}),
                       elements_per_bay=elements_per_bay, mu=mu, section_length=section_length, run_in=run_in,
                       run_out=run_out, spacing=spacing, element_size=element_size, cell_width=cell_width,
                       radius=radius, cant=cant, window=window)

@@ -37,12 +37,14 @@ What varies over the passage: whatever the run computes per step — every wheel
 to the roughness), its normal force, patch and contact point. What does not: the rails'
 elastic velocity is not in the run's creepages (:mod:`railti.model.run.simulation`), so the
 wheelset passage's rail-bending creepage e·ψ̇/V has no counterpart here; and the speed is
-held (the frames move at V). A traction creepage on tangent track comes from
-``tractive_force``: a constant drawbar force [N] on the car body (a hauled load, added to the
-vehicle's running resistance), which the run's balancing traction torque shares among the
-wheelsets (traction only: ξ < 0, DESIGN.md §3). The run's steady start converges with small
-forces only (measured on the Manchester coach's masses: 2 kN and 10 kN do, 40 kN and 100 kN
-do not); a braking force has no counterpart (the resistance is ≥ 0).
+held (the frames move at V). Braking or traction: ``braking_force`` F_b [N] at the rails (> 0
+braking, < 0 a driven vehicle) puts the brake torque −F_b·r/n on each of the n wheelsets and
+balances it by the vehicle's deceleration F_b/M as its d'Alembert force on every body;
+``tractive_force`` F_d is a drawbar force on the car body (a hauled load) with the traction
+torque F_d·r/n on each wheelset (:mod:`railti.model.corrugation.braking`: the run's vehicle is
+then a :class:`~railti.model.corrugation.braking.LoadedVehicle`, whose start continues the
+steady state in the force from the unloaded one: the run's start from the design position
+failed at 40 kN and above).
 
 The passage's static contact (:class:`~railti.model.corrugation.passage.PassageContact`) is
 the followed wheel's — the ``wheelset`` (1: the leading one) on the followed rail — in the
@@ -53,7 +55,7 @@ its force trace is the passage's ``force``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -73,7 +75,8 @@ class VehicleSetup:
     """A whole-vehicle passage (SI): ``vehicle`` file (None: the Manchester coach), the run's
     ``time_step`` [s], ``exact_wheelsets`` (numbered 1 … from the front), the followed
     ``rail`` ("left" | "right") and ``wheelset`` (1 …: whose static contact and force trace
-    the passage reports), ``tractive_force`` [N] on the car body, ``track`` the TOML text of
+    the passage reports), ``tractive_force`` [N] on the car body, ``braking_force`` [N] at the
+    rails (< 0: traction), ``track`` the TOML text of
     the campaign's [track] tables, ``elements_per_bay``, ``mu``, ``fastsim_grid``; the curve
     (``radius`` [m], None: tangent; ``cant`` [m]); the section (``section_length``,
     ``run_in``, ``run_out`` [m]), the sleeper ``spacing`` [m], the ``element_size`` [m] (the
@@ -94,6 +97,7 @@ class VehicleSetup:
     spacing: float
     element_size: float
     cell_width: float
+    braking_force: float = 0.0
     radius: float | None = None
     cant: float = 0.0
     window: float = WINDOW
@@ -108,7 +112,6 @@ def scenario_of(vs: VehicleSetup, speed: float):
     from railti.io.scenario_file import parse_scenario
     from railti.io.toml_write import dumps_toml
     from railti.io.vehicle_file import load_vehicle
-    from railti.model.vehicle.multibody import Resistance
 
     layout = load_vehicle(vs.vehicle)
     half = layout.bogie_semi_spacing + layout.wheelset_semi_spacing
@@ -130,21 +133,24 @@ def scenario_of(vs: VehicleSetup, speed: float):
             "contact": contact,
             "run": {"distance": distance, "time_step": vs.time_step, "start": start, "initial_state": "steady"}}
     scenario = parse_scenario(data, "[campaign] passage = \"vehicle\"", text=dumps_toml(data))
-    if vs.tractive_force > 0.0:
-        scenario = replace(scenario, vehicle_layout=replace(
-            layout, resistance=Resistance("davis", davis=_hauled(layout.resistance, vs.tractive_force, speed))))
     return scenario, start_section
 
 
-def _hauled(resistance, force: float, speed: float) -> tuple[float, float, float]:
-    """Davis coefficients (a, b, c) of the vehicle's running ``resistance`` (None, Davis or
-    quadratic) plus the constant drawbar ``force`` [N]."""
-    if resistance is None:
-        return (force, 0.0, 0.0)
-    if resistance.kind == "davis":
-        a, b, c = resistance.davis
-        return (a + force, b, c)
-    return (force, 0.0, 0.5 * resistance.density * resistance.drag_coefficient * resistance.area)
+def simulation_of(vs: VehicleSetup, scenario):
+    """The run's Simulation of ``scenario`` (:func:`scenario_of`); its vehicle a
+    :class:`~railti.model.corrugation.braking.LoadedVehicle` under ``vs``'s braking and
+    drawbar forces where either is given."""
+    from railti.model.corrugation.braking import LoadedVehicle
+    from railti.model.run.simulation import Simulation, vehicle_path
+
+    sim = Simulation(scenario)
+    if vs.braking_force or vs.tractive_force:
+        vehicle = scenario.vehicle_layout.build(speed=scenario.speed, path=vehicle_path(scenario.track),
+                                                start=scenario.run.start, vehicle_type=LoadedVehicle)
+        vehicle.load(vs.braking_force, vs.tractive_force)
+        vehicle.start_contact = sim.contact
+        sim.vehicle = vehicle
+    return sim
 
 
 class SectionRoughness:
@@ -202,13 +208,12 @@ def vehicle_state(vs: VehicleSetup, speed: float, material) -> VehicleState:
     ``material`` the campaign's, for the patch's curvatures. SolverError when the run has no
     steady state."""
     from railti.model.contact.normal.hertz import curvatures_from_axes
-    from railti.model.run.simulation import Simulation
 
     key = (vs, float(speed))
     if key in _STATES:
         return _STATES[key]
     scenario, start = scenario_of(vs, speed)
-    sim = Simulation(scenario)
+    sim = simulation_of(vs, scenario)
     cells = (np.arange(int(round(vs.section_length / vs.element_size))) + 0.5) * vs.element_size
     rough = SectionRoughness(start, vs.section_length, cells)
     table = getattr(sim.contact, "tabulated", sim.contact)        # ExactContact wraps the table's

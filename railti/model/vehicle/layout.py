@@ -90,9 +90,10 @@ class TwoBogieLayout:
             raise InputError(f"{self.name}: need bogie semi-spacing > wheelset semi-spacing > 0 m")
 
     def build(self, *, speed: float, path=None, traction="balance", gravity: float = GRAVITY,
-              start: float = 0.0) -> Vehicle:
+              start: float = 0.0, vehicle_type: type = Vehicle) -> Vehicle:
         """The :class:`Vehicle` of this layout running at ``speed`` [m/s] on ``path``, its
-        car-body centre at arc length ``start`` [m] at t = 0."""
+        car-body centre at arc length ``start`` [m] at t = 0 (``vehicle_type``: Vehicle or a
+        subclass with its constructor)."""
         g = gravity
         c, b, w = self.car_body, self.bogie, self.wheelset
         bodies = [BodySpec("car_body", "car_body", c.mass, c.inertia, (0.0, 0.0, c.cog_height))]
@@ -137,8 +138,8 @@ class TwoBogieLayout:
                         (xw, ys * self.primary_semi_spacing, self.primary_height),
                         stiffness=tuple(self.primary_stiffness), damping=tuple(self.primary_damping),
                         preload=(0.0, 0.0, -pre_pri)))
-        return Vehicle(bodies, elements, speed=speed, path=path, resistance=self.resistance,
-                       traction=traction, gravity=gravity, name=self.name, start=start)
+        return vehicle_type(bodies, elements, speed=speed, path=path, resistance=self.resistance,
+                            traction=traction, gravity=gravity, name=self.name, start=start)
 
     def total_mass(self) -> float:
         return self.car_body.mass + len(_BOGIES) * self.bogie.mass + self.n_wheelsets * self.wheelset.mass
