@@ -24,6 +24,13 @@ Where the expected values come from:
   frictional power P (the run's own FASTSIM) — the recorder's FASTSIM march is a second
   solve of the same patches, held over each step: 1e-3 (measured 4e-4) — and the braking
   raises it;
+* the rails' bending creepage (railti.model.corrugation.rail_bending): on the same rail motion
+  (random nodal slope velocities of the run's track window, copied onto the wheelset passage's
+  VerticalTrack of the same bays and elements) each wheel's ξ changes by the wheelset
+  passage's e·ψ̇/V (VerticalTrack.slope_rate, the passage's lever e/V); the mean of a
+  wheelset's two wheels exactly (1e-12 of it: a translation of the wheelset), their difference
+  through a yaw rate over the nominal contact distance 2·0.75 m, which the patch's own lateral
+  arm (≈ ±0.75 m, within 10 mm) turns into the difference within 2 %;
 * every wheel's wear lands on the section (slow): on smooth tangent rail each wheel wears its
   rail uniformly along the run in the steady state, and every wheel rolls the run's distance
   D, the section's length L of it, so the section's band holds L/D of the rail's wear in the
@@ -270,3 +277,52 @@ def test_braked_vehicle_passage_share_and_wear(tmp_path):
         energy = case.setup.law.coefficient * power[:-1, 0::2].sum() * state.sim.dt     # left wheels
         assert worn[force] == pytest.approx(energy, rel=1e-3)
     assert worn[40000.0] > 2.0 * worn[0.0]
+
+
+def test_vehicle_passage_has_the_wheelset_passages_bending_creepage(tmp_path):
+    """The run's contact with and without the bending creepage at the same state, on a rail
+    motion set on the track windows (the module docstring)."""
+    from railti.model.corrugation.rail_bending import BendingCreepage
+    from railti.model.corrugation.track_section import VerticalTrack
+    from railti.model.run.coupling import RAIL_OF_WHEEL
+    from railti.model.track.fe import PSI_V
+
+    case, _campaign, state = braked_state(tmp_path, 0.0)
+    sim = state.sim
+    assert isinstance(sim.contact, BendingCreepage)
+    rng = np.random.default_rng(7)
+    kin = sim.vehicle.wheelset_kinematics(0.0, state.y0)
+    sim.rails.t0 = 0.0
+    expected = np.empty((sim.nw, 2))
+    head, speed = sim.scenario.track.params.rail.head_height, kin.speed
+    lam = kin.station + kin.position[:, 0]
+    for g, model in enumerate(sim.tracks):
+        mesh = model.mesh
+        model.v[:] = 0.0
+        model.a[:] = 0.0
+        vertical = VerticalTrack(sim.scenario.track.params, mesh.bays, mesh.epb, 1e-4,
+                                 absorbing_length=0.0, absorbing_damping=0.0)
+        assert vertical.mesh.nodes == mesh.nodes and vertical.mesh.element_length == mesh.element_length
+        for side in (0, 1):                         # wheels left, right
+            rail = RAIL_OF_WHEEL[side]
+            rates = rng.normal(0.0, 0.05, mesh.nodes)           # rad/s, a few mm/s at the head
+            model.v[mesh.rail_dof(rail, np.arange(mesh.nodes), PSI_V)] = rates
+            vertical.v[:] = 0.0
+            vertical.v[vertical._slope] = rates
+            for i in np.flatnonzero(np.asarray(sim.groups) == g):
+                expected[i, side] = head / speed * vertical.slope_rate(lam[i] - model.origin)
+    plain = sim.contact.inner
+
+    def xi():                                       # each wheel's dominant patch
+        d = plain.last
+        slot = np.argmax(d.patch_normal, axis=-1)[..., None]
+        return np.take_along_axis(d.patch_creepage[..., 0], slot, axis=-1)[..., 0].copy()
+
+    plain.evaluate(kin)
+    rigid = xi()
+    sim.contact.evaluate(kin)
+    change = xi() - rigid
+    mean, diff = expected.mean(axis=1), 0.5 * (expected[:, 0] - expected[:, 1])
+    assert np.all(np.abs(diff) > 1e-6)
+    np.testing.assert_allclose(change.mean(axis=1), mean, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(0.5 * (change[:, 0] - change[:, 1]), diff, rtol=0.02)

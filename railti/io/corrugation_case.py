@@ -192,7 +192,8 @@ def corrugation_case_from_table(top: Table, base: Path | None = None) -> Corruga
     if passage == "vehicle":
         vehicle, curve_report, mass = read_vehicle_passage(
             top, mu=mu, element_size=element_size, section_length=bays * spacing, run_in=run_in, run_out=RUN_OUT,
-            spacing=spacing, elements_per_bay=epb, cell_width=cell_width, track_data=track_data, base=base)
+            spacing=spacing, elements_per_bay=epb, cell_width=cell_width, track_data=track_data, base=base,
+            rail_bending=bending)
     axle_mass = c.number("axle_mass", mass, gt=1000.0, le=1.0e6,
                          why="the mass of one passage [kg] (default: 2 × the wheel's masses, one axle; the "
                              "vehicle's mass with passage = \"vehicle\")")

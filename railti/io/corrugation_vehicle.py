@@ -22,7 +22,8 @@ passage = "vehicle"`` and its ``[vehicle]`` table, read into a
     [curve]                        # optional: radius, cant, rail = "low" | "high", wheelset
 
 With the vehicle the passage's creepage, wheel load and patch are the run's (its dynamics and
-steady state), so [campaign] creepage and rail_bending_creepage, [wheel] and [curve]'s
+steady state; [campaign] rail_bending_creepage adds the rails' bending creepage as in the
+wheelset passage), so [campaign] creepage, [wheel] and [curve]'s
 wheelset-model keys (model, conicity, half_gauge, creep_coefficient, vehicle) are errors
 naming the key; the traffic of a passage is the vehicle's mass (``axle_mass``' default).
 """
@@ -40,7 +41,7 @@ _WHY = "the vehicle's passage takes it from the run (its dynamics and steady sta
 def refuse_wheelset_keys(top: Table, c: Table) -> None:
     """The keys of the wheelset passage that a vehicle passage does not use: errors naming
     them (module docstring)."""
-    c.unused(("creepage", "rail_bending_creepage"), f"is a setting of the wheelset passage: {_WHY}")
+    c.unused(("creepage",), f"is a setting of the wheelset passage: {_WHY}")
     top.unused(("wheel",), f"is the wheelset passage's wheel: {_WHY} (the masses are the vehicle file's)")
     if c.has("tangential") and c.data["tangential"] != "fastsim":
         raise c.error("tangential", "a vehicle passage runs FASTSIM on every wheel: give the wheelsets with "
@@ -49,7 +50,7 @@ def refuse_wheelset_keys(top: Table, c: Table) -> None:
 
 def read_vehicle_passage(top: Table, *, mu: float, element_size: float, section_length: float, run_in: float,
                          run_out: float, spacing: float, elements_per_bay: int, cell_width: float,
-                         track_data: dict, base: Path | None):
+                         track_data: dict, base: Path | None, rail_bending: bool = True):
     """(the VehicleSetup of ``top``'s [vehicle] and [curve] tables, the Curve to report or
     None); the section's geometry and the campaign's settings as given."""
     from railti.io.toml_write import dumps_toml
@@ -101,7 +102,7 @@ def read_vehicle_passage(top: Table, *, mu: float, element_size: float, section_
         rail = t.string("rail", "left", choices=RAILS)
     t.done()
     vs = VehicleSetup(vehicle=file, time_step=time_step, exact_wheelsets=tuple(sorted(exact)), rail=rail,
-                      wheelset=wheelset, tractive_force=force, braking_force=braking, track=dumps_toml({"track": track_data}),
+                      wheelset=wheelset, tractive_force=force, braking_force=braking, rail_bending=rail_bending, track=dumps_toml({"track": track_data}),
                       elements_per_bay=elements_per_bay, mu=mu, section_length=section_length, run_in=run_in,
                       run_out=run_out, spacing=spacing, element_size=element_size, cell_width=cell_width,
                       radius=radius, cant=cant, window=window)

@@ -34,9 +34,10 @@ railti's own :class:`~railti.model.run.simulation.Simulation`, built from a scen
 
 What varies over the passage: whatever the run computes per step — every wheel's creepages
 (ξ, η, φ) from its wheelset's motion (lateral, yaw and spin: curving, hunting, the response
-to the roughness), its normal force, patch and contact point. What does not: the rails'
-elastic velocity is not in the run's creepages (:mod:`railti.model.run.simulation`), so the
-wheelset passage's rail-bending creepage e·ψ̇/V has no counterpart here; and the speed is
+to the roughness), its normal force, patch and contact point — and, as in the wheelset
+passage, the rail head's longitudinal velocity in bending in ξ (``rail_bending_creepage``,
+default on: :mod:`railti.model.corrugation.rail_bending`; the run itself leaves the rails'
+elastic velocity out of its creepages, :mod:`railti.model.run.simulation`). The speed is
 held (the frames move at V). Braking or traction: ``braking_force`` F_b [N] at the rails (> 0
 braking, < 0 a driven vehicle) puts the brake torque −F_b·r/n on each of the n wheelsets and
 balances it by the vehicle's deceleration F_b/M as its d'Alembert force on every body;
@@ -76,7 +77,7 @@ class VehicleSetup:
     ``time_step`` [s], ``exact_wheelsets`` (numbered 1 … from the front), the followed
     ``rail`` ("left" | "right") and ``wheelset`` (1 …: whose static contact and force trace
     the passage reports), ``tractive_force`` [N] on the car body, ``braking_force`` [N] at the
-    rails (< 0: traction), ``track`` the TOML text of
+    rails (< 0: traction), ``rail_bending`` the rails' bending creepage in the creepages, ``track`` the TOML text of
     the campaign's [track] tables, ``elements_per_bay``, ``mu``, ``fastsim_grid``; the curve
     (``radius`` [m], None: tangent; ``cant`` [m]); the section (``section_length``,
     ``run_in``, ``run_out`` [m]), the sleeper ``spacing`` [m], the ``element_size`` [m] (the
@@ -98,6 +99,7 @@ class VehicleSetup:
     element_size: float
     cell_width: float
     braking_force: float = 0.0
+    rail_bending: bool = True
     radius: float | None = None
     cant: float = 0.0
     window: float = WINDOW
@@ -139,7 +141,9 @@ def scenario_of(vs: VehicleSetup, speed: float):
 def simulation_of(vs: VehicleSetup, scenario):
     """The run's Simulation of ``scenario`` (:func:`scenario_of`); its vehicle a
     :class:`~railti.model.corrugation.braking.LoadedVehicle` under ``vs``'s braking and
-    drawbar forces where either is given."""
+    drawbar forces where either is given; its contact with the rails' bending creepage
+    (:class:`~railti.model.corrugation.rail_bending.BendingCreepage`) unless ``vs.rail_bending``
+    is False."""
     from railti.model.corrugation.braking import LoadedVehicle
     from railti.model.run.simulation import Simulation, vehicle_path
 
@@ -150,6 +154,10 @@ def simulation_of(vs: VehicleSetup, scenario):
         vehicle.load(vs.braking_force, vs.tractive_force)
         vehicle.start_contact = sim.contact
         sim.vehicle = vehicle
+    if vs.rail_bending:
+        from railti.model.corrugation.rail_bending import BendingCreepage
+
+        sim.contact = BendingCreepage(sim.contact, sim, scenario.track.params.rail.head_height)
     return sim
 
 
