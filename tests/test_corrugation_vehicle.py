@@ -31,6 +31,13 @@ Where the expected values come from:
   wheelset's two wheels exactly (1e-12 of it: a translation of the wheelset), their difference
   through a yaw rate over the nominal contact distance 2·0.75 m, which the patch's own lateral
   arm (≈ ±0.75 m, within 10 mm) turns into the difference within 2 %;
+* the exact path (exact_wheelsets = [1], NORM + transient TANG at 2 mm): over the first 60
+  steps on smooth rail the exact wheel's normal force is the table's Hertz force at the same
+  state within 6 % each step (NORM against Hertz: 0.9 % in tests of the run at 0.5 mm; here
+  2 mm, 7 elements along the patch, NORM's discretisation measured 3.0–5.6 % below), the rail's wear
+  is the energy law's c·Σ P·dt with the exact wheels' TANG power (1e-3, as above: its
+  patches land on the rail map), and the passage's last patches of the followed wheel are
+  NORM + TANG's, the one the contact's normal force counts (1e-9);
 * every wheel's wear lands on the section (slow): on smooth tangent rail each wheel wears its
   rail uniformly along the run in the steady state, and every wheel rolls the run's distance
   D, the section's length L of it, so the section's band holds L/D of the rail's wear in the
@@ -212,26 +219,34 @@ def test_vehicle_campaign_in_a_curve(tmp_path, capsys):
         np.testing.assert_allclose(f["/wheel_load"], [state["Q"]], rtol=1e-12)
 
 
-def braked_state(tmp_path, force: float, source: str = "none"):
+def braked_state(tmp_path, force: float, source: str = "none", bending: bool = True, extra: str = ""):
     from railti.model.corrugation.campaign import Campaign
 
-    case = case_of(vehicle_case(tmp_path, f"braking_force = {force!r}\n", source=source))
+    text = vehicle_case(tmp_path, f"braking_force = {force!r}\n{extra}", source=source)
+    if not bending:
+        text = text.replace('passage = "vehicle"\n', 'passage = "vehicle"\nrail_bending_creepage = false\n')
+    case = case_of(text)
     campaign = Campaign(case)
     return case, campaign, campaign.model.state(27.0)
 
 
 class _Longitudinal:
-    """Every wheel's longitudinal creep force [N] and every wheel's frictional power [W] per step."""
+    """Every wheel's longitudinal creep force and normal force [N] and frictional power [W]
+    (the contact's, exact wheels' included) per step."""
 
     def __init__(self):
-        self.fx, self.power = [], []
+        self.fx, self.normal, self.power, self.correction = [], [], [], []
 
     def open(self, sim):
-        pass
+        self.sim = sim
 
     def add(self, record):
         self.fx.append(record.force[:, 0].copy())
-        self.power.append(record.patch_power.sum(axis=1).copy())
+        self.normal.append(record.normal.copy())
+        self.power.append(self.sim.contact.last.power.reshape(-1).copy())
+        correction = getattr(self.sim.contact, "correction", {}).get((0, 0))
+        if correction is not None:             # exact − table force of the leading left wheel
+            self.correction.append(correction[0].copy())
 
     def close(self, completed):
         pass
@@ -251,25 +266,34 @@ def test_braked_vehicle_creep_forces_carry_the_brake_force(tmp_path):
     assert fx.mean(axis=0).sum() == pytest.approx(-force, rel=0.01)
 
 
-@pytest.mark.slow
-def test_braked_vehicle_passage_share_and_wear(tmp_path):
-    """The whole passage of the tiny coach braked by 40 kN on smooth rail: each wheel's mean
-    creep force is its share, the rail's wear the energy law's c·Σ P·dt, and more than the
-    unbraked passage's (the module docstring)."""
+def run_with_wear(case, state, n_steps=None):
+    """The passage's run of ``state`` with a wear recorder as the passage has it: (the left
+    rail's worn volume [m³], Fx, N and the frictional power (steps, wheels))."""
     from railti.io.wear_table import RunWear
     from railti.model.run.observer import Observers
     from railti.model.run.wear import WearRecorder
 
+    vs = case.setup.vehicle
+    recorder = WearRecorder(RunWear(case.setup.law, every=1, rail_dx=vs.element_size, rail_dy=vs.cell_width))
+    trace = _Longitudinal()
+    summary = state.sim.run(Observers([recorder, trace]), y0=state.y0, n_steps=n_steps)
+    assert summary.error is None
+    return (recorder.worn["rail"][0], np.array(trace.fx), np.array(trace.normal), np.array(trace.power),
+            trace.correction)
+
+
+@pytest.mark.slow
+def test_braked_vehicle_passage_share_and_wear(tmp_path):
+    """The whole passage of the tiny coach braked by 40 kN on smooth rail: each wheel's mean
+    creep force is its share, the rail's wear the energy law's c·Σ P·dt, and more than the
+    unbraked passage's (the module docstring). Without the bending creepage: the start's rails
+    are static, so its steady part (the moving deflection bowl's, ≈ −e·w''(0)) appears over a
+    run's first steps and jolts the bodies longitudinally (measured with it: the leading
+    wheelsets' means 1.25 % below their share, the sum 0.6 %)."""
     worn = {}
     for force in (0.0, 40000.0):
-        case, _campaign, state = braked_state(tmp_path, force)
-        vs = case.setup.vehicle
-        recorder = WearRecorder(RunWear(case.setup.law, every=1, rail_dx=vs.element_size, rail_dy=vs.cell_width))
-        trace = _Longitudinal()
-        summary = state.sim.run(Observers([recorder, trace]), y0=state.y0)
-        assert summary.error is None
-        fx, power = np.array(trace.fx), np.array(trace.power)
-        worn[force] = recorder.worn["rail"][0]
+        case, _campaign, state = braked_state(tmp_path, force, bending=False)
+        worn[force], fx, _normal, power, _c = run_with_wear(case, state)
         if force:
             share = -force / fx.shape[1]
             np.testing.assert_allclose(fx.mean(axis=0), share, rtol=0.01)
@@ -282,16 +306,17 @@ def test_braked_vehicle_passage_share_and_wear(tmp_path):
 def test_vehicle_passage_has_the_wheelset_passages_bending_creepage(tmp_path):
     """The run's contact with and without the bending creepage at the same state, on a rail
     motion set on the track windows (the module docstring)."""
-    from railti.model.corrugation.rail_bending import BendingCreepage
+    from railti.model.corrugation.rail_bending import RailBending
+    from railti.model.vehicle.multibody import Vehicle
     from railti.model.corrugation.track_section import VerticalTrack
     from railti.model.run.coupling import RAIL_OF_WHEEL
     from railti.model.track.fe import PSI_V
 
     case, _campaign, state = braked_state(tmp_path, 0.0)
     sim = state.sim
-    assert isinstance(sim.contact, BendingCreepage)
+    assert isinstance(sim.vehicle.rail_bending, RailBending)
     rng = np.random.default_rng(7)
-    kin = sim.vehicle.wheelset_kinematics(0.0, state.y0)
+    kin = Vehicle.wheelset_kinematics(sim.vehicle, 0.0, state.y0)          # without the shift
     sim.rails.t0 = 0.0
     expected = np.empty((sim.nw, 2))
     head, speed = sim.scenario.track.params.rail.head_height, kin.speed
@@ -311,7 +336,7 @@ def test_vehicle_passage_has_the_wheelset_passages_bending_creepage(tmp_path):
             vertical.v[vertical._slope] = rates
             for i in np.flatnonzero(np.asarray(sim.groups) == g):
                 expected[i, side] = head / speed * vertical.slope_rate(lam[i] - model.origin)
-    plain = sim.contact.inner
+    plain = sim.contact
 
     def xi():                                       # each wheel's dominant patch
         d = plain.last
@@ -320,9 +345,50 @@ def test_vehicle_passage_has_the_wheelset_passages_bending_creepage(tmp_path):
 
     plain.evaluate(kin)
     rigid = xi()
-    sim.contact.evaluate(kin)
+    sim.contact.evaluate(sim.vehicle.wheelset_kinematics(0.0, state.y0))
     change = xi() - rigid
     mean, diff = expected.mean(axis=1), 0.5 * (expected[:, 0] - expected[:, 1])
     assert np.all(np.abs(diff) > 1e-6)
     np.testing.assert_allclose(change.mean(axis=1), mean, rtol=0, atol=1e-14)
     np.testing.assert_allclose(0.5 * (change[:, 0] - change[:, 1]), diff, rtol=0.02)
+
+
+def test_vehicle_passage_exact_wheelset(tmp_path):
+    """The quick case of the exact path (the module docstring): 60 steps of the tiny coach with
+    NORM + transient TANG on its leading wheelset."""
+    from railti.model.run.patches import run_patches
+
+    case, _campaign, state = braked_state(tmp_path, 0.0, extra="exact_wheelsets = [1]\n")
+    worn, _fx, normal, power, correction = run_with_wear(case, state, n_steps=60)
+    table = normal[:, 0] - np.array(correction)[:, 2]              # the table's N at the same state
+    np.testing.assert_allclose(normal[:, 0], table, rtol=0.06)
+    energy = case.setup.law.coefficient * power[:-1, 0::2].sum() * state.sim.dt
+    assert worn > 0 and worn == pytest.approx(energy, rel=1e-3)
+    patches = [p for p in run_patches(state.sim)[state.wheel] if p is not None]
+    assert patches and all(p.theory == "NORM + TANG" for p in patches)
+    assert sum(p.normal_force for p in patches) == pytest.approx(normal[-1, 0], rel=1e-9)
+
+
+@pytest.mark.slow
+def test_vehicle_campaign_exact_with_rerun_patches(tmp_path, capsys):
+    """`railti corrugation` with the exact leading wheelset: one update on the rough section,
+    the followed wheel's NORM + TANG patches of the last passage in --rerun at update 1 (as the
+    wheelset passage's patch), the growth finite."""
+    pytest.importorskip("rerun")
+    import json
+
+    from rerun.chunk import RrdReader
+
+    path, rrd = tmp_path / "exact.toml", tmp_path / "e.rrd"
+    path.write_text(vehicle_case(tmp_path, "exact_wheelsets = [1]\n"))
+    assert main(["corrugation", str(path), "--json", "--rerun", str(rrd)]) == 0
+    data = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert data["passage"] == "vehicle" and data["passages"] >= 1
+    assert all(math.isfinite(g) for g in data["growth_rate"][0])
+    seen = {}
+    for chunk in RrdReader(str(rrd)).stream():
+        batch = chunk.to_record_batch()
+        if "update" in batch.schema.names:
+            seen.setdefault(str(chunk.entity_path), set()).update(batch.column("update").to_pylist())
+    for entity in ("/patch/pressure_MPa/p1", "/patch/slip_velocity_m_s/p1", "/rail/roughness"):
+        assert 1 in seen.get(entity, set()), entity

@@ -141,7 +141,8 @@ def _campaign(args, plot_path, spec, held) -> int:
     if args.rerun:
         from railti.io.corrugation_rerun import CorrugationRecording
 
-        recording = CorrugationRecording(args.rerun, campaign.x, case.bands)
+        slots = ("p1", "p2") if case.setup.vehicle is not None else ("p1",)
+        recording = CorrugationRecording(args.rerun, campaign.x, case.bands, slots)
         recording.add(state.update, campaign.running_line(state.roughness), campaign.levels(state.roughness))
     records = []
     start = time.perf_counter()

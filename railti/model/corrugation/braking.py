@@ -39,9 +39,13 @@ from railti.model.vehicle.multibody import Vehicle
 class LoadedVehicle(Vehicle):
     """A :class:`~railti.model.vehicle.multibody.Vehicle` with the longitudinal load of the
     module docstring: :meth:`load` sets it, :attr:`share` (0 … 1) scales it, :attr:`start_contact`
-    (the run's contact model) lets :meth:`initial_state` find the loaded start."""
+    (the run's contact model) lets :meth:`initial_state` find the loaded start; with
+    :attr:`rail_bending` (a :class:`~railti.model.corrugation.rail_bending.RailBending`) its
+    wheelset kinematics, which every contact evaluation of the run takes, carry the rails'
+    bending creepage."""
 
     share = 1.0
+    rail_bending = None
     start_contact = None
     _torque = 0.0                 # N m per wheelset at share 1 (traction > 0)
     _acceleration = None          # (n,) m/s² along the track added to each body's frame at share 1
@@ -82,6 +86,11 @@ class LoadedVehicle(Vehicle):
         if self._acceleration is not None:
             frames = self._loaded_frames(frames)
         return super().derivative(t, y, contact, extra_torque + self.share * self._torque, frames)
+
+    def wheelset_kinematics(self, t, y, frames=None):
+        """:meth:`Vehicle.wheelset_kinematics`, with :attr:`rail_bending`'s shift where given."""
+        kin = super().wheelset_kinematics(t, y, frames)
+        return kin if self.rail_bending is None else self.rail_bending.shifted(kin)
 
     def initial_state(self) -> np.ndarray:
         """The design position (:meth:`Vehicle.initial_state`); loaded and with a

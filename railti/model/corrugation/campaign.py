@@ -176,7 +176,8 @@ class Campaign:
         self.case = case
         self.model = passage_model(case.setup)
         self.passages = passages if passages is not None else InProcess(case, self.model)
-        #: the ContactResult of the last step in contact of the last update's last passage
+        #: the ContactResult of the last step in contact of the last update's last passage (a
+        #: vehicle passage: the followed wheel's patches at its last step, a list of PatchFields)
         self.last_contact = None
         s = case.setup
         #: f_pp [Hz] of the campaign's track (:mod:`.pinned_pinned`)

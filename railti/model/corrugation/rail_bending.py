@@ -11,9 +11,9 @@ nodes of the rail's slope degree of freedom, :meth:`~railti.model.corrugation.tr
 creepages (:mod:`railti.model.run.simulation`: the lateral creep damping on the rail mass would
 make its explicit coupling unstable); this longitudinal part loads no rail degree of freedom
 (the rails take the wheels' vertical and lateral forces and the roll moment, not Fx), so it is
-one-way as in the wheelset passage, and :class:`BendingCreepage` adds it for the corrugation.
+one-way as in the wheelset passage, and :class:`RailBending` adds it for the corrugation.
 
-:class:`BendingCreepage` is the run's contact model with it: each evaluation reads, for every
+:class:`RailBending` gives the run's contact the kinematics with it: each evaluation reads, for every
 wheel, ψ̇ of its rail in its track window at the wheelset's track distance (the nodal slope
 velocities interpolated linearly, carried over the step by Newmark's predictor ψ̇ + τ ψ̈ as the
 rails' displacement is, :class:`~railti.model.run.simulation.RailState`), and hands the
@@ -41,35 +41,19 @@ def bending_creepage(slope_rate: np.ndarray, head_height: float, speed: float) -
     return head_height * np.asarray(slope_rate, dtype=float) / speed
 
 
-class BendingCreepage:
-    """The contact model ``inner`` of the Simulation ``sim`` with the rails' bending creepage
-    (module docstring), the rail top ``head_height`` e [m] above the neutral axis; every other
-    attribute is ``inner``'s (read and written through)."""
+class RailBending:
+    """The rails' bending creepage of the Simulation ``sim`` (module docstring), the rail top
+    ``head_height`` e [m] above the neutral axis: :meth:`shifted` turns the vehicle's
+    wheelset kinematics into those the contact sees (the passage's vehicle,
+    :class:`~railti.model.corrugation.braking.LoadedVehicle`, hands every contact evaluation
+    these)."""
 
-    _OWN = ("inner", "sim", "head_height", "_dofs", "_lateral")
-
-    def __init__(self, inner, sim, head_height: float):
-        object.__setattr__(self, "inner", inner)
-        object.__setattr__(self, "sim", sim)
-        object.__setattr__(self, "head_height", float(head_height))
-        object.__setattr__(self, "_dofs", (None, None))
-        # m: the wheels' contact points from the wheelset centre across (left > 0), nominal
-        object.__setattr__(self, "_lateral", 2.0 * sim.wheel_track.rail_origin)
-
-    def __getattr__(self, name):
-        if name == "evaluate_step":
-            inner_step = getattr(self.inner, "evaluate_step")        # AttributeError when it has none
-            return lambda kin, step: inner_step(self.shifted(kin), step)
-        return getattr(self.inner, name)
-
-    def __setattr__(self, name, value):
-        if name in self._OWN:
-            object.__setattr__(self, name, value)
-        else:
-            setattr(self.inner, name, value)
-
-    def evaluate(self, kin):
-        return self.inner.evaluate(self.shifted(kin))
+    def __init__(self, sim, head_height: float):
+        self.sim = sim
+        self.head_height = float(head_height)
+        self._dofs = (None, None)
+        # m: the wheels' contact points across, left minus right (nominal: the rails' distance)
+        self._lateral = 2.0 * sim.wheel_track.rail_origin
 
     def _slope_dofs(self, mesh) -> np.ndarray:
         """(2, nodes) global indices of the slope ψ of each rail (0 right, 1 left) of ``mesh``."""
@@ -77,7 +61,7 @@ class BendingCreepage:
         if held is not mesh:
             nodes = np.arange(mesh.nodes)
             dofs = np.stack([mesh.rail_dof(rail, nodes, PSI_V) for rail in (0, 1)])
-            object.__setattr__(self, "_dofs", (mesh, dofs))
+            self._dofs = (mesh, dofs)
         return dofs
 
     def slope_rates(self, kin) -> np.ndarray:

@@ -31,7 +31,8 @@ from railti.model.corrugation.passage import PassageModel, passage_model
 class SpeedPassage:
     """One passage at one speed: ``depth`` (nx, ny) [m] its wear on the map's cells,
     ``force_rms`` [N] the rms of the contact force's fluctuation over the section,
-    ``contact`` the ContactResult of its last step in contact (None: never in contact)."""
+    ``contact`` the ContactResult of its last step in contact (None: never in contact; a
+    vehicle passage: its followed wheel's patches, a list of PatchFields)."""
 
     depth: np.ndarray
     force_rms: float
@@ -97,9 +98,10 @@ FIELDS = ("pressure", "px", "py", "state", "sx", "sy", "power_density")
 
 def portable(result):
     """A copy of the ContactResult ``result`` (or None) that pickles: its per-element fields
-    read now, the theory's own solution object (closures, warm-start state) left out."""
-    if result is None:
-        return None
+    read now, the theory's own solution object (closures, warm-start state) left out; a
+    vehicle passage's list of PatchFields pickles as it is."""
+    if result is None or isinstance(result, list):
+        return result
     return replace(result, solution=None, fields=partial(dict, {n: getattr(result, n) for n in FIELDS}))
 
 

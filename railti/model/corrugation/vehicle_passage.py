@@ -141,23 +141,21 @@ def scenario_of(vs: VehicleSetup, speed: float):
 def simulation_of(vs: VehicleSetup, scenario):
     """The run's Simulation of ``scenario`` (:func:`scenario_of`); its vehicle a
     :class:`~railti.model.corrugation.braking.LoadedVehicle` under ``vs``'s braking and
-    drawbar forces where either is given; its contact with the rails' bending creepage
-    (:class:`~railti.model.corrugation.rail_bending.BendingCreepage`) unless ``vs.rail_bending``
+    drawbar forces, its wheelset kinematics with the rails' bending creepage
+    (:class:`~railti.model.corrugation.rail_bending.RailBending`) unless ``vs.rail_bending``
     is False."""
     from railti.model.corrugation.braking import LoadedVehicle
+    from railti.model.corrugation.rail_bending import RailBending
     from railti.model.run.simulation import Simulation, vehicle_path
 
     sim = Simulation(scenario)
-    if vs.braking_force or vs.tractive_force:
-        vehicle = scenario.vehicle_layout.build(speed=scenario.speed, path=vehicle_path(scenario.track),
-                                                start=scenario.run.start, vehicle_type=LoadedVehicle)
-        vehicle.load(vs.braking_force, vs.tractive_force)
-        vehicle.start_contact = sim.contact
-        sim.vehicle = vehicle
+    vehicle = scenario.vehicle_layout.build(speed=scenario.speed, path=vehicle_path(scenario.track),
+                                            start=scenario.run.start, vehicle_type=LoadedVehicle)
+    vehicle.load(vs.braking_force, vs.tractive_force)
+    vehicle.start_contact = sim.contact
     if vs.rail_bending:
-        from railti.model.corrugation.rail_bending import BendingCreepage
-
-        sim.contact = BendingCreepage(sim.contact, sim, scenario.track.params.rail.head_height)
+        vehicle.rail_bending = RailBending(sim, scenario.track.params.rail.head_height)
+    sim.vehicle = vehicle
     return sim
 
 
@@ -319,6 +317,7 @@ class VehiclePassageModel(PassageModel):
         dynamics and steady state): given ones are ignored."""
         from railti.io.wear_table import RunWear
         from railti.model.run.observer import Observers
+        from railti.model.run.patches import run_patches
         from railti.model.run.wear import WearRecorder
 
         s, vs = self.setup, self.setup.vehicle
@@ -334,6 +333,8 @@ class VehiclePassageModel(PassageModel):
         #: the run's map of the followed rail over the whole run (x the track distance)
         self.last_rail_map = recorder.rails[side] if recorder.rails else None
         deposited = collect(self.last_rail_map, wear_map, state.start) if recorder.rails else 0.0
-        self.last_contact = None
+        #: the followed wheel's patches at the run's last step (PatchFields: NORM + TANG on an
+        #: exact wheelset, Hertz + FASTSIM re-solved on its grid on the table's), for --rerun
+        self.last_contact = [p for p in run_patches(state.sim)[state.wheel] if p is not None] or None
         return PassageResult(wear_map.depth, np.array(trace.x) - state.start, np.array(trace.force),
                              float(recorder.worn["rail"][side]), deposited, np.array(trace.creepage))
