@@ -38,13 +38,18 @@ Where the expected values come from:
   is the energy law's c·Σ P·dt with the exact wheels' TANG power (1e-3, as above: its
   patches land on the rail map), and the passage's last patches of the followed wheel are
   NORM + TANG's, the one the contact's normal force counts (1e-9);
+* every patch on the map (the band): the section's map holds all of the run's rail-map
+  volume within the section's length, across the whole profile (the map's y extent covers
+  every patch; the map's cells are differences of running sums of the same volumes: 1e-9),
+  of which the patch towards the gauge corner, outside the former band (the dominant
+  patch's y_rail ± 8 mm), is a large share (measured: 68 % of it outside; > 50 % asserted);
 * every wheel's wear lands on the section (slow): on smooth tangent rail each wheel wears its
   rail uniformly along the run in the steady state, and every wheel rolls the run's distance
   D, the section's length L of it, so the section's band holds L/D of the rail's wear in the
   same band over the whole run — with all four wheels of a rail; one wheel's alone would be
   a quarter of it. 2 %: the wear per metre of a wheel varies along the run (the sleepers; the
-  run's first steps leave the steady state); measured 0.07 %. (A third of the rail's wear is
-  in the band here: the wheels' second patch towards the gauge corner wears more.)
+  run's first steps leave the steady state); measured 0.07 % (with the band about the
+  dominant patch alone, before session 9).
 """
 
 from __future__ import annotations
@@ -219,10 +224,12 @@ def test_vehicle_campaign_in_a_curve(tmp_path, capsys):
         np.testing.assert_allclose(f["/wheel_load"], [state["Q"]], rtol=1e-12)
 
 
-def braked_state(tmp_path, force: float, source: str = "none", bending: bool = True, extra: str = ""):
+def braked_state(tmp_path, force: float, source: str = "none", bending: bool = True, extra: str = "",
+                 run_in: float = 0.3):
     from railti.model.corrugation.campaign import Campaign
 
     text = vehicle_case(tmp_path, f"braking_force = {force!r}\n{extra}", source=source)
+    text = text.replace("run_in = 0.3\n", f"run_in = {run_in!r}\n")
     if not bending:
         text = text.replace('passage = "vehicle"\n', 'passage = "vehicle"\nrail_bending_creepage = false\n')
     case = case_of(text)
@@ -268,7 +275,8 @@ def test_braked_vehicle_creep_forces_carry_the_brake_force(tmp_path):
 
 def run_with_wear(case, state, n_steps=None):
     """The passage's run of ``state`` with a wear recorder as the passage has it: (the left
-    rail's worn volume [m³], Fx, N and the frictional power (steps, wheels))."""
+    rail's worn volume [m³], Fx, N and the frictional power (steps, wheels), the exact − table
+    force of the leading left wheel per step (exact contact), the left rail's map)."""
     from railti.io.wear_table import RunWear
     from railti.model.run.observer import Observers
     from railti.model.run.wear import WearRecorder
@@ -279,7 +287,7 @@ def run_with_wear(case, state, n_steps=None):
     summary = state.sim.run(Observers([recorder, trace]), y0=state.y0, n_steps=n_steps)
     assert summary.error is None
     return (recorder.worn["rail"][0], np.array(trace.fx), np.array(trace.normal), np.array(trace.power),
-            trace.correction)
+            trace.correction, recorder.rails[0])
 
 
 @pytest.mark.slow
@@ -293,7 +301,7 @@ def test_braked_vehicle_passage_share_and_wear(tmp_path):
     worn = {}
     for force in (0.0, 40000.0):
         case, _campaign, state = braked_state(tmp_path, force, bending=False)
-        worn[force], fx, _normal, power, _c = run_with_wear(case, state)
+        worn[force], fx, _normal, power, *_ = run_with_wear(case, state)
         if force:
             share = -force / fx.shape[1]
             np.testing.assert_allclose(fx.mean(axis=0), share, rtol=0.01)
@@ -359,7 +367,7 @@ def test_vehicle_passage_exact_wheelset(tmp_path):
     from railti.model.run.patches import run_patches
 
     case, _campaign, state = braked_state(tmp_path, 0.0, extra="exact_wheelsets = [1]\n")
-    worn, _fx, normal, power, correction = run_with_wear(case, state, n_steps=60)
+    worn, _fx, normal, power, correction, _map = run_with_wear(case, state, n_steps=60)
     table = normal[:, 0] - np.array(correction)[:, 2]              # the table's N at the same state
     np.testing.assert_allclose(normal[:, 0], table, rtol=0.06)
     energy = case.setup.law.coefficient * power[:-1, 0::2].sum() * state.sim.dt
@@ -392,3 +400,22 @@ def test_vehicle_campaign_exact_with_rerun_patches(tmp_path, capsys):
             seen.setdefault(str(chunk.entity_path), set()).update(batch.column("update").to_pylist())
     for entity in ("/patch/pressure_MPa/p1", "/patch/slip_velocity_m_s/p1", "/rail/roughness"):
         assert 1 in seen.get(entity, set()), entity
+
+
+def test_vehicle_passage_map_holds_every_patch(tmp_path):
+    """100 steps of the tiny coach from the section's start (run_in = 0) on smooth rail: the
+    wear of every patch of the followed rail lands on the campaign's map (module docstring)."""
+    case, _campaign, state = braked_state(tmp_path, 0.0, run_in=0.0)
+    assert len(state.extents) == 2                      # tread and gauge-corner patch
+    worn, *_, run_map = run_with_wear(case, state, n_steps=100)
+    whole = RailWearMap(case.profile, 0.0, case.setup.section_length, case.cell_length, run_map.y0,
+                        run_map.y0 + run_map.depth.shape[1] * run_map.dy, run_map.dy)
+    on_section = collect(run_map, whole, state.start)
+    wear_map = case.new_map()
+    landed = collect(run_map, wear_map, state.start)
+    assert 0.0 < on_section < worn          # the leading wheelset's (the others are before the section)
+    assert landed == pytest.approx(on_section, rel=1e-9)
+    y = state.y_rail
+    old = RailWearMap(case.profile, 0.0, case.setup.section_length, case.cell_length, y - 8e-3, y + 8e-3,
+                      case.cell_width)
+    assert collect(run_map, old, state.start) < 0.5 * on_section

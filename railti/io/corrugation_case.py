@@ -53,6 +53,9 @@
     cell_width = 1.0e-3            # m: the wear map's cells across the head ...
     band_half_width = 8.0e-3       # m: ... over ± this of the contact line
     contact_y = 0.0                # m: the contact line on the rail profile (0: its crown)
+    band_margin = 2.0e-3           # m, passage = "vehicle" only: without band_half_width and
+                                   # contact_y the map covers every patch of the followed wheel
+                                   # in the steady state (y_rail ± b), widened by this
     taper_length = 0.1             # m: the roughness fades in/out over the section's ends
     absorbing_length = 1.44        # m of graded dashpots at each end (default: 40 % of the margin)
     absorbing_damping = 4.0e5      # N s/m per metre at the very ends
@@ -186,7 +189,7 @@ def corrugation_case_from_table(top: Table, base: Path | None = None) -> Corruga
     radius = wheel_t.number("radius", 0.46, gt=0.1, le=1.5)
     crown = wheel_t.number("rail_crown_radius", 0.3, gt=0.01, le=10.0)
     wheel_t.done()
-    vehicle = statics = None
+    vehicle = statics = band = None
     material = ContactMaterial.steel()
     mass = 2.0 * (wheel.unsprung_mass + wheel.sprung_mass)
     if passage == "vehicle":
@@ -207,10 +210,16 @@ def corrugation_case_from_table(top: Table, base: Path | None = None) -> Corruga
     initial = _roughness(top.table("roughness"), x, base)
     profile = uic60_contact()
     if vehicle is not None:          # the run's steady state per speed: its wheel, patch and rail profile
+        from railti.model.corrugation.vehicle_passage import band_of
+
         statics = vehicle_statics(vehicle, speeds, material)
         profile = statics[0].sim.wheel_track.rail
         if not sec.has("contact_y"):
             contact_y = statics[0].y_rail
+        margin = sec.number("band_margin", 2.0e-3, ge=0.0, le=0.02,
+                            why="the band beyond the followed wheel's patches [m] (their lateral travel)")
+        if not (sec.has("band_half_width") or sec.has("contact_y")):
+            band = band_of(statics, margin)
     own = {key: choices[0] for key, choices in theory_class(tangential).case_options.items()}
     method = theory(tangential, element_size=element_size if tangential == "fastsim" else None, **own)
     setup = PassageSetup(
@@ -237,7 +246,7 @@ def corrugation_case_from_table(top: Table, base: Path | None = None) -> Corruga
         contacts=(tuple(st.contact for st in statics) if statics is not None else
                   None if curve is None else tuple(curving_contact(state, setup) for state in curve[1])),
         curve=None if curve is None else curve[0], curving=() if curve is None else tuple(curve[1]),
-        target_passages=target, axle_mass=axle_mass)
+        target_passages=target, axle_mass=axle_mass, band=band)
 
 
 def _curving_of(state, speed: float):

@@ -71,7 +71,9 @@ class CorrugationCase:
     per speed they came from (:mod:`.curving`; empty on tangent track) and its ``curve``;
     ``target_passages``: the campaign ends when this many passages are done (a tonnage; None:
     after ``updates``, which bounds it too); ``axle_mass`` [kg] the mass of one axle passage
-    (the tonnage per passage)."""
+    (the tonnage per passage); ``band`` (y₀, y₁) [m] the map's extent across the profile (None:
+    ±``band_half_width`` of the contact line; a vehicle passage: every patch of its followed
+    wheel, :func:`~.vehicle_passage.band_of`)."""
 
     setup: PassageSetup
     speeds: tuple[float, ...]
@@ -93,6 +95,7 @@ class CorrugationCase:
     curving: tuple = ()
     target_passages: int | None = None
     axle_mass: float = 0.0
+    band: tuple[float, float] | None = None
 
     def creepage_at(self, index: int) -> tuple[float, float, float]:
         """(ξ, η, φ) of the passage at speed ``index``."""
@@ -114,9 +117,11 @@ class CorrugationCase:
         return passages * self.axle_mass / 1.0e9
 
     def new_map(self) -> RailWearMap:
+        """The rail's wear map of the section: over :attr:`band` across, or contact_y ±
+        band_half_width where it is None."""
         y = self.setup.contact_y
-        return RailWearMap(self.profile, 0.0, self.setup.section_length, self.cell_length,
-                           y - self.band_half_width, y + self.band_half_width, self.cell_width)
+        y0, y1 = (y - self.band_half_width, y + self.band_half_width) if self.band is None else self.band
+        return RailWearMap(self.profile, 0.0, self.setup.section_length, self.cell_length, y0, y1, self.cell_width)
 
     @property
     def weight_fractions(self) -> np.ndarray:

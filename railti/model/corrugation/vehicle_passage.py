@@ -25,12 +25,13 @@ railti's own :class:`~railti.model.run.simulation.Simulation`, built from a scen
 * the wear: the run's wear recorder (:class:`railti.model.run.wear.WearRecorder`, every step,
   its rail maps in cells of the campaign's element size along and cell width across)
   deposits the wear of every wheel on each rail, and the followed rail's map (``rail``) is
-  collected onto the campaign's map over the section, volume by volume (:func:`collect`):
-  its band contact_y ± band_half_width, contact_y by default the followed wheel's dominant
-  patch in the steady state (S1002 on 60E1 at 1:40, centred: y ≈ −7.5 mm, 2b ≈ 18 mm); wear
-  of the wheels' other patches outside the band (a second patch towards the gauge corner,
-  ≈ −19 mm, where the spin wears most) is not on the campaign's map, as it is not under the
-  running line either.
+  collected onto the campaign's map over the section, volume by volume (:func:`collect`).
+  The map's band covers every patch of the followed wheel in the steady state (S1002 on 60E1
+  at 1:40, centred: the dominant tread patch at y ≈ −7.5 mm, 2b ≈ 18 mm, and a second one
+  towards the gauge corner at ≈ −19 mm, where the spin wears most — two thirds of the rail's
+  wear on tangent track), widened by ``band_margin`` for the patches' lateral travel
+  (:func:`band_of`); the running line (the roughness the wheels see) stays under the
+  dominant patch, contact_y.
 
 What varies over the passage: whatever the run computes per step — every wheel's creepages
 (ξ, η, φ) from its wheelset's motion (lateral, yaw and spin: curving, hunting, the response
@@ -186,7 +187,8 @@ class VehicleState:
     ``wheel`` among the run's wheels, its static ``contact`` and its steady ``creepage``
     (ξ, η, φ), lateral force ``Y`` [N], wheelset offset ``y`` [m] and ``yaw`` [rad], Hertz
     semi-axes ``a``, ``b`` [m], patch normal force ``N`` [N] and position ``y_rail`` [m] on the
-    rail profile."""
+    rail profile; ``extents`` ((y₀, y₁), …) [m] of each of the followed wheel's patches in
+    contact across the rail profile (y_rail ∓ b: where their wear lands)."""
 
     sim: object
     y0: np.ndarray
@@ -202,6 +204,7 @@ class VehicleState:
     b: float
     N: float
     y_rail: float
+    extents: tuple = ()
 
 
 _STATES: dict = {}      # (VehicleSetup, speed) → VehicleState; the last few kept
@@ -237,13 +240,16 @@ def vehicle_state(vs: VehicleSetup, speed: float, material) -> VehicleState:
     if not (Q > 0.0 and N > 0.0):
         raise SolverError(f"[campaign] passage = \"vehicle\" at {speed:g} m/s: the {vs.rail} wheel of wheelset "
                           f"{vs.wheelset} carries no load in the steady state")
+    g = table.patch_geometry()
+    on = g["in_contact"][k, side]
+    extents = tuple((float(y - h), float(y + h)) for y, h in zip(g["y_rail"][k, side][on], g["b"][k, side][on]))
     q, _, _ = sim.vehicle.split(y0)
     body = sim.vehicle.wheelsets[k]
     state = VehicleState(sim, y0, start, rough, 2 * k + side,
                          PassageContact(Q, *curvatures_from_axes(a, b, N, material)),
                          tuple(float(c) for c in d.patch_creepage[k, side, dominant]),
                          float(forces.force[k, side, 1]), float(q[body, 1]), float(q[body, 5]), a, b, N,
-                         float(d.y_rail[k, side]))
+                         float(d.y_rail[k, side]), extents)
     while len(_STATES) >= _KEEP:
         _STATES.pop(next(iter(_STATES)))
     _STATES[key] = state
@@ -272,6 +278,14 @@ class _Trace:
 
     def close(self, completed: bool) -> None:
         pass
+
+
+def band_of(states, margin: float) -> tuple[float, float]:
+    """(y₀, y₁) [m] across the rail profile covering the patches' ``extents`` of every
+    :class:`VehicleState` in ``states``, widened by ``margin`` [m] on both sides."""
+    lo = min(y0 for st in states for y0, _ in st.extents)
+    hi = max(y1 for st in states for _, y1 in st.extents)
+    return lo - margin, hi + margin
 
 
 def _cumulative_at(values: np.ndarray, x0: float, dx: float, edges: np.ndarray) -> np.ndarray:
