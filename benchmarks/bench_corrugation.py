@@ -13,6 +13,7 @@ before and after each measurement, and the process's CPU time beside the wall ti
 threads): the machine is shared.
 
     PYTHONPATH=. python benchmarks/bench_corrugation.py
+    PYTHONPATH=. python benchmarks/bench_corrugation.py --compare [BRAKING_N]   # vehicle vs wheelset growth
 """
 
 from __future__ import annotations
@@ -66,14 +67,70 @@ def load() -> float:
     return os.getloadavg()[0]
 
 
-def whole_vehicle(text: str) -> str:
-    """The built-in case as a whole-vehicle passage: its [wheel], creepage and bending creepage
-    (the wheelset passage's) out, passage = "vehicle" and a [vehicle] table in."""
+def whole_vehicle(text: str, vehicle: str = "") -> str:
+    """The built-in case as a whole-vehicle passage: its [wheel] and creepage (the wheelset
+    passage's) out, passage = "vehicle" and a [vehicle] table (plus ``vehicle``'s lines) in;
+    the band's half width out (the map then covers every patch of the followed wheel)."""
     head, rest = text.split("[wheel]")
     _, wear = rest.split("[wear]")
     head = head.replace("creepage = [0.002, 0.0, 0.0]\n", 'passage = "vehicle"\n').replace(
-        "rail_bending_creepage = true\n", "")
-    return head + "[vehicle]\ntime_step = 5.0e-5\n\n[wear]" + wear
+        "band_half_width = 8.0e-3\n", "")
+    return head + f"[vehicle]\ntime_step = 5.0e-5\n{vehicle}\n[wear]" + wear
+
+
+def matched_wheelset(text: str, state) -> str:
+    """The built-in case's wheelset passage with the vehicle passage's followed wheel's steady
+    state: its load Q (the sprung mass that gives it with the unsprung 900 kg), creepage
+    (ξ, η, φ) and patch curvatures (as a wheel radius and crown radius: A = 1/(2 R_w),
+    B = 1/(2 R_c))."""
+    g = 9.81
+    sprung = state.contact.load / g - 900.0
+    xi, eta, phi = state.creepage
+    text = text.replace("creepage = [0.002, 0.0, 0.0]", f"creepage = [{xi!r}, {eta!r}, {phi!r}]")
+    text = text.replace("sprung_mass = 7255.0", f"sprung_mass = {sprung!r}")
+    text = text.replace("radius = 0.46\n", f"radius = {0.5 / state.contact.A!r}\n")
+    return text.replace("rail_crown_radius = 0.3", f"rail_crown_radius = {0.5 / state.contact.B!r}")
+
+
+def compare_passages(braking: float) -> None:
+    """One update of the built-in case with each passage model side by side (README: vehicle
+    against wheelset growth): the wheelset passage as built in (80 kN, ξ = +0.002), the whole
+    vehicle braked by ``braking`` [N] (FASTSIM on every wheel, the bending creepage, the band
+    over every patch), and the wheelset passage with the vehicle's followed wheel's steady
+    load, creepage and patch curvatures. Growth in dB per 1000 passages (a vehicle passage is
+    four wheels on the followed rail) and the band of the largest growth."""
+    import numpy as np
+
+    from railti.model.corrugation.campaign import Campaign
+
+    text = resources.files("railti.data").joinpath("corrugation/default.toml").read_text("utf-8")
+    out, rows = {}, []
+    vehicle = Campaign(corrugation_case_from_table(Table(parse_toml(
+        whole_vehicle(text, f"braking_force = {braking!r}\n"), "vehicle"), "", "vehicle")))
+    state = vehicle.model.state(27.0)
+    cases = {"wheelset (built-in)": text, "wheelset (vehicle's wheel)": matched_wheelset(text, state)}
+    for name, case_text in cases.items():
+        c = Campaign(corrugation_case_from_table(Table(parse_toml(case_text, name), "", name)))
+        t0 = time.perf_counter()
+        _, record = c.step(c.start())
+        out[name] = {"growth_rate": record.growth_rate.tolist(), "passages": record.passages,
+                     "seconds": time.perf_counter() - t0, "bands": c.case.bands.tolist()}
+    t0 = time.perf_counter()
+    _, record = vehicle.step(vehicle.start())
+    out["vehicle"] = {"growth_rate": record.growth_rate.tolist(), "passages": record.passages,
+                      "seconds": time.perf_counter() - t0, "bands": vehicle.case.bands.tolist(),
+                      "braking_force": braking, "steady_creepage": list(state.creepage), "Q": state.contact.load,
+                      "band": list(vehicle.case.band)}
+    bands = np.array(out["vehicle"]["bands"])
+    names = list(out)
+    for k, b in enumerate(bands):
+        rows.append([f"{100 * b:.2f}"] + [f"{out[n]['growth_rate'][k]:+.4f}" for n in names])
+    rows.append(["peak [cm]"] + [f"{100 * bands[int(np.argmax(out[n]['growth_rate']))]:.2f}" for n in names])
+    rows.append(["passages"] + [str(out[n]["passages"]) for n in names])
+    print(f"vehicle: braking {braking:g} N, followed wheel Q = {state.contact.load:.0f} N, steady creepage "
+          f"{tuple(round(c, 6) for c in state.creepage)}, band {vehicle.case.band}; load {load():.1f}")
+    print_table(["band [cm]"] + [f"{n} [dB/1000 passages]" for n in names], rows)
+    write_json("bench_corrugation_compare", {"machine": machine(), **out})
 
 
 def main() -> None:
@@ -177,4 +234,10 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    if "--compare" in sys.argv:          # vehicle against wheelset growth (README), braking [N] after it
+        args = sys.argv[sys.argv.index("--compare") + 1:]
+        compare_passages(float(args[0]) if args else 44482.0)
+    else:
+        main()
