@@ -344,6 +344,7 @@ def test_vehicle_passage_has_the_wheelset_passages_bending_creepage(tmp_path):
             vertical.v[vertical._slope] = rates
             for i in np.flatnonzero(np.asarray(sim.groups) == g):
                 expected[i, side] = head / speed * vertical.slope_rate(lam[i] - model.origin)
+    sim.rails.sample(0.0, lam)                      # a new sample of the rails (as each step has)
     plain = sim.contact
 
     def xi():                                       # each wheel's dominant patch

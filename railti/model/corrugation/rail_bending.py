@@ -15,8 +15,9 @@ one-way as in the wheelset passage, and :class:`RailBending` adds it for the cor
 
 :class:`RailBending` gives the run's contact the kinematics with it: each evaluation reads, for every
 wheel, ψ̇ of its rail in its track window at the wheelset's track distance (the nodal slope
-velocities interpolated linearly, carried over the step by Newmark's predictor ψ̇ + τ ψ̈ as the
-rails' displacement is, :class:`~railti.model.run.simulation.RailState`), and hands the
+velocities interpolated linearly, read once per step where the wheels stood at the rails'
+sample and carried over the step by Newmark's predictor ψ̇ + τ ψ̈, as the rails' displacement
+is, :class:`~railti.model.run.simulation.RailState`), and hands the
 contact the kinematics of a wheelset whose wheels move by e·ψ̇ more along the track than they
 do: a translation by the mean of its two wheels' and a yaw rate by their difference over the
 wheels' lateral distance. For the creepages this is the rail surface's motion seen from the
@@ -52,6 +53,7 @@ class RailBending:
         self.sim = sim
         self.head_height = float(head_height)
         self._dofs = (None, None)
+        self._sample = (None, None, None)       # (the rails' sample it was read at, ψ̇, ψ̈)
         # m: the wheels' contact points across, left minus right (nominal: the rails' distance)
         self._lateral = 2.0 * sim.wheel_track.rail_origin
 
@@ -65,26 +67,36 @@ class RailBending:
         return dofs
 
     def slope_rates(self, kin) -> np.ndarray:
-        """ψ̇ (nw, 2) [rad/s] of the rail under each wheel (left first) at the wheelsets' track
-        distances at ``kin.time`` (module docstring); zeros without flexible rails or at the start."""
+        """ψ̇ (nw, 2) [rad/s] of the rail under each wheel (left first) at ``kin.time``: ψ̇ and ψ̈
+        sampled where the wheelsets were at the rails' last sample (t₀, :meth:`~railti.model
+        .run.simulation.RailState.sample`; once per sample) and carried over by ψ̇ + (t − t₀) ψ̈,
+        as the rails' displacement is; zeros without flexible rails or at the start."""
         sim = self.sim
         rails = sim.rails
-        out = np.zeros((kin.position.shape[0], 2))
         if not sim.tracks or rails.static or rails.disp is None:
-            return out
+            return np.zeros((kin.position.shape[0], 2))
         tau = kin.time - rails.t0
-        lam = rails.lam(kin)
+        if self._sample[0] is not rails.disp:                  # a new sample: read the windows
+            self._sample = (rails.disp, *self._sampled(rails.lam(kin) - kin.speed * tau))
+        _, rate, acceleration = self._sample
+        return rate + tau * acceleration
+
+    def _sampled(self, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(ψ̇, ψ̈) (nw, 2) of the rails under the wheels of wheelsets at track distances ``lam``
+        (nw,) [m], linear between the nodes."""
+        sim = self.sim
+        rate, acceleration = np.zeros((lam.size, 2)), np.zeros((lam.size, 2))
         sides = np.asarray(RAIL_OF_WHEEL)
-        for model, (idx, _rails, _wheels) in zip(sim.tracks, rails.group_index()):
+        for model, (idx, _rails, _wheels) in zip(sim.tracks, sim.rails.group_index()):
             dofs = self._slope_dofs(model.mesh)
             u = model.local_positions(lam[idx]) / model.mesh.element_length
             e = np.minimum(u.astype(np.intp), model.mesh.nodes - 2)
             t = (u - e)[:, None]
-            v, a = model.v, model.a
             before = dofs[sides[None, :], e[:, None]]             # (k, 2): the node before, after
             after = dofs[sides[None, :], e[:, None] + 1]
-            out[idx] = (1.0 - t) * (v[before] + tau * a[before]) + t * (v[after] + tau * a[after])
-        return out
+            for out, field in ((rate, model.v), (acceleration, model.a)):
+                out[idx] = (1.0 - t) * field[before] + t * field[after]
+        return rate, acceleration
 
     def shifted(self, kin):
         """``kin`` with each wheel moving e·ψ̇ more along the track (module docstring)."""
