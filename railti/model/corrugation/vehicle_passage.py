@@ -25,24 +25,28 @@ railti's own :class:`~railti.model.run.simulation.Simulation`, built from a scen
 * the wear: the run's wear recorder (:class:`railti.model.run.wear.WearRecorder`, every step,
   its rail maps in cells of the campaign's element size along and cell width across)
   deposits the wear of every wheel on each rail, and the followed rail's map (``rail``) is
-  collected onto the campaign's map over the section, volume by volume (:func:`collect`):
-  its band contact_y ± band_half_width, contact_y by default the followed wheel's dominant
-  patch in the steady state (S1002 on 60E1 at 1:40, centred: y ≈ −7.5 mm, 2b ≈ 18 mm); wear
-  of the wheels' other patches outside the band (a second patch towards the gauge corner,
-  ≈ −19 mm, where the spin wears most) is not on the campaign's map, as it is not under the
-  running line either.
+  collected onto the campaign's map over the section, volume by volume (:func:`collect`).
+  The map's band covers every patch of the followed wheel in the steady state (S1002 on 60E1
+  at 1:40, centred: the dominant tread patch at y ≈ −7.5 mm, 2b ≈ 18 mm, and a second one
+  towards the gauge corner at ≈ −19 mm, where the spin wears most — two thirds of the rail's
+  wear on tangent track), widened by ``band_margin`` for the patches' lateral travel
+  (:func:`band_of`); the running line (the roughness the wheels see) stays under the
+  dominant patch, contact_y.
 
 What varies over the passage: whatever the run computes per step — every wheel's creepages
 (ξ, η, φ) from its wheelset's motion (lateral, yaw and spin: curving, hunting, the response
-to the roughness), its normal force, patch and contact point. What does not: the rails'
-elastic velocity is not in the run's creepages (:mod:`railti.model.run.simulation`), so the
-wheelset passage's rail-bending creepage e·ψ̇/V has no counterpart here; and the speed is
-held (the frames move at V). A traction creepage on tangent track comes from
-``tractive_force``: a constant drawbar force [N] on the car body (a hauled load, added to the
-vehicle's running resistance), which the run's balancing traction torque shares among the
-wheelsets (traction only: ξ < 0, DESIGN.md §3). The run's steady start converges with small
-forces only (measured on the Manchester coach's masses: 2 kN and 10 kN do, 40 kN and 100 kN
-do not); a braking force has no counterpart (the resistance is ≥ 0).
+to the roughness), its normal force, patch and contact point — and, as in the wheelset
+passage, the rail head's longitudinal velocity in bending in ξ (``rail_bending_creepage``,
+default on: :mod:`railti.model.corrugation.rail_bending`; the run itself leaves the rails'
+elastic velocity out of its creepages, :mod:`railti.model.run.simulation`). The speed is
+held (the frames move at V). Braking or traction: ``braking_force`` F_b [N] at the rails (> 0
+braking, < 0 a driven vehicle) puts the brake torque −F_b·r/n on each of the n wheelsets and
+balances it by the vehicle's deceleration F_b/M as its d'Alembert force on every body;
+``tractive_force`` F_d is a drawbar force on the car body (a hauled load) with the traction
+torque F_d·r/n on each wheelset (:mod:`railti.model.corrugation.braking`: the run's vehicle is
+then a :class:`~railti.model.corrugation.braking.LoadedVehicle`, whose start continues the
+steady state in the force from the unloaded one: the run's start from the design position
+failed at 40 kN and above).
 
 The passage's static contact (:class:`~railti.model.corrugation.passage.PassageContact`) is
 the followed wheel's — the ``wheelset`` (1: the leading one) on the followed rail — in the
@@ -53,7 +57,7 @@ its force trace is the passage's ``force``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -73,7 +77,8 @@ class VehicleSetup:
     """A whole-vehicle passage (SI): ``vehicle`` file (None: the Manchester coach), the run's
     ``time_step`` [s], ``exact_wheelsets`` (numbered 1 … from the front), the followed
     ``rail`` ("left" | "right") and ``wheelset`` (1 …: whose static contact and force trace
-    the passage reports), ``tractive_force`` [N] on the car body, ``track`` the TOML text of
+    the passage reports), ``tractive_force`` [N] on the car body, ``braking_force`` [N] at the
+    rails (< 0: traction), ``rail_bending`` the rails' bending creepage in the creepages, ``track`` the TOML text of
     the campaign's [track] tables, ``elements_per_bay``, ``mu``, ``fastsim_grid``; the curve
     (``radius`` [m], None: tangent; ``cant`` [m]); the section (``section_length``,
     ``run_in``, ``run_out`` [m]), the sleeper ``spacing`` [m], the ``element_size`` [m] (the
@@ -94,6 +99,8 @@ class VehicleSetup:
     spacing: float
     element_size: float
     cell_width: float
+    braking_force: float = 0.0
+    rail_bending: bool = True
     radius: float | None = None
     cant: float = 0.0
     window: float = WINDOW
@@ -108,7 +115,6 @@ def scenario_of(vs: VehicleSetup, speed: float):
     from railti.io.scenario_file import parse_scenario
     from railti.io.toml_write import dumps_toml
     from railti.io.vehicle_file import load_vehicle
-    from railti.model.vehicle.multibody import Resistance
 
     layout = load_vehicle(vs.vehicle)
     half = layout.bogie_semi_spacing + layout.wheelset_semi_spacing
@@ -130,21 +136,28 @@ def scenario_of(vs: VehicleSetup, speed: float):
             "contact": contact,
             "run": {"distance": distance, "time_step": vs.time_step, "start": start, "initial_state": "steady"}}
     scenario = parse_scenario(data, "[campaign] passage = \"vehicle\"", text=dumps_toml(data))
-    if vs.tractive_force > 0.0:
-        scenario = replace(scenario, vehicle_layout=replace(
-            layout, resistance=Resistance("davis", davis=_hauled(layout.resistance, vs.tractive_force, speed))))
     return scenario, start_section
 
 
-def _hauled(resistance, force: float, speed: float) -> tuple[float, float, float]:
-    """Davis coefficients (a, b, c) of the vehicle's running ``resistance`` (None, Davis or
-    quadratic) plus the constant drawbar ``force`` [N]."""
-    if resistance is None:
-        return (force, 0.0, 0.0)
-    if resistance.kind == "davis":
-        a, b, c = resistance.davis
-        return (a + force, b, c)
-    return (force, 0.0, 0.5 * resistance.density * resistance.drag_coefficient * resistance.area)
+def simulation_of(vs: VehicleSetup, scenario):
+    """The run's Simulation of ``scenario`` (:func:`scenario_of`); its vehicle a
+    :class:`~railti.model.corrugation.braking.LoadedVehicle` under ``vs``'s braking and
+    drawbar forces, its wheelset kinematics with the rails' bending creepage
+    (:class:`~railti.model.corrugation.rail_bending.RailBending`) unless ``vs.rail_bending``
+    is False."""
+    from railti.model.corrugation.braking import LoadedVehicle
+    from railti.model.corrugation.rail_bending import RailBending
+    from railti.model.run.simulation import Simulation, vehicle_path
+
+    sim = Simulation(scenario)
+    vehicle = scenario.vehicle_layout.build(speed=scenario.speed, path=vehicle_path(scenario.track),
+                                            start=scenario.run.start, vehicle_type=LoadedVehicle)
+    vehicle.load(vs.braking_force, vs.tractive_force)
+    vehicle.start_contact = sim.contact
+    if vs.rail_bending:
+        vehicle.rail_bending = RailBending(sim, scenario.track.params.rail.head_height)
+    sim.vehicle = vehicle
+    return sim
 
 
 class SectionRoughness:
@@ -174,7 +187,8 @@ class VehicleState:
     ``wheel`` among the run's wheels, its static ``contact`` and its steady ``creepage``
     (ξ, η, φ), lateral force ``Y`` [N], wheelset offset ``y`` [m] and ``yaw`` [rad], Hertz
     semi-axes ``a``, ``b`` [m], patch normal force ``N`` [N] and position ``y_rail`` [m] on the
-    rail profile."""
+    rail profile; ``extents`` ((y₀, y₁), …) [m] of each of the followed wheel's patches in
+    contact across the rail profile (y_rail ∓ b: where their wear lands)."""
 
     sim: object
     y0: np.ndarray
@@ -190,6 +204,7 @@ class VehicleState:
     b: float
     N: float
     y_rail: float
+    extents: tuple = ()
 
 
 _STATES: dict = {}      # (VehicleSetup, speed) → VehicleState; the last few kept
@@ -202,13 +217,12 @@ def vehicle_state(vs: VehicleSetup, speed: float, material) -> VehicleState:
     ``material`` the campaign's, for the patch's curvatures. SolverError when the run has no
     steady state."""
     from railti.model.contact.normal.hertz import curvatures_from_axes
-    from railti.model.run.simulation import Simulation
 
     key = (vs, float(speed))
     if key in _STATES:
         return _STATES[key]
     scenario, start = scenario_of(vs, speed)
-    sim = Simulation(scenario)
+    sim = simulation_of(vs, scenario)
     cells = (np.arange(int(round(vs.section_length / vs.element_size))) + 0.5) * vs.element_size
     rough = SectionRoughness(start, vs.section_length, cells)
     table = getattr(sim.contact, "tabulated", sim.contact)        # ExactContact wraps the table's
@@ -226,13 +240,16 @@ def vehicle_state(vs: VehicleSetup, speed: float, material) -> VehicleState:
     if not (Q > 0.0 and N > 0.0):
         raise SolverError(f"[campaign] passage = \"vehicle\" at {speed:g} m/s: the {vs.rail} wheel of wheelset "
                           f"{vs.wheelset} carries no load in the steady state")
+    g = table.patch_geometry()
+    on = g["in_contact"][k, side]
+    extents = tuple((float(y - h), float(y + h)) for y, h in zip(g["y_rail"][k, side][on], g["b"][k, side][on]))
     q, _, _ = sim.vehicle.split(y0)
     body = sim.vehicle.wheelsets[k]
     state = VehicleState(sim, y0, start, rough, 2 * k + side,
                          PassageContact(Q, *curvatures_from_axes(a, b, N, material)),
                          tuple(float(c) for c in d.patch_creepage[k, side, dominant]),
                          float(forces.force[k, side, 1]), float(q[body, 1]), float(q[body, 5]), a, b, N,
-                         float(d.y_rail[k, side]))
+                         float(d.y_rail[k, side]), extents)
     while len(_STATES) >= _KEEP:
         _STATES.pop(next(iter(_STATES)))
     _STATES[key] = state
@@ -261,6 +278,14 @@ class _Trace:
 
     def close(self, completed: bool) -> None:
         pass
+
+
+def band_of(states, margin: float) -> tuple[float, float]:
+    """(y₀, y₁) [m] across the rail profile covering the patches' ``extents`` of every
+    :class:`VehicleState` in ``states``, widened by ``margin`` [m] on both sides."""
+    lo = min(y0 for st in states for y0, _ in st.extents)
+    hi = max(y1 for st in states for _, y1 in st.extents)
+    return lo - margin, hi + margin
 
 
 def _cumulative_at(values: np.ndarray, x0: float, dx: float, edges: np.ndarray) -> np.ndarray:
@@ -306,6 +331,7 @@ class VehiclePassageModel(PassageModel):
         dynamics and steady state): given ones are ignored."""
         from railti.io.wear_table import RunWear
         from railti.model.run.observer import Observers
+        from railti.model.run.patches import run_patches
         from railti.model.run.wear import WearRecorder
 
         s, vs = self.setup, self.setup.vehicle
@@ -321,6 +347,8 @@ class VehiclePassageModel(PassageModel):
         #: the run's map of the followed rail over the whole run (x the track distance)
         self.last_rail_map = recorder.rails[side] if recorder.rails else None
         deposited = collect(self.last_rail_map, wear_map, state.start) if recorder.rails else 0.0
-        self.last_contact = None
+        #: the followed wheel's patches at the run's last step (PatchFields: NORM + TANG on an
+        #: exact wheelset, Hertz + FASTSIM re-solved on its grid on the table's), for --rerun
+        self.last_contact = [p for p in run_patches(state.sim)[state.wheel] if p is not None] or None
         return PassageResult(wear_map.depth, np.array(trace.x) - state.start, np.array(trace.force),
                              float(recorder.worn["rail"][side]), deposited, np.array(trace.creepage))
