@@ -153,6 +153,10 @@ def test_the_general_path_is_kept_where_the_fused_launches_cannot_take_the_model
     sim = sim_of()
     sim.contact.fused = False                                                        # the contact's reference path
     assert fused_rhs(sim) is None
+    from railti.model.corrugation.braking import LoadedVehicle
+    sim = sim_of()
+    sim.vehicle.__class__ = LoadedVehicle                                            # a subclass's own frames / kinematics
+    assert fused_rhs(sim) is None
 
 
 def test_the_contact_details_two_slot_reductions_are_numpys():

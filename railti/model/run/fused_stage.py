@@ -171,11 +171,14 @@ def fused_rhs(sim) -> FusedStage | None:
     launches cannot take its contact model or rails (module docstring: the general path
     ``sim.vehicle.rhs(sim.contact)`` then)."""
     from railti.model.run.simulation import RailState
+    from railti.model.vehicle.multibody import Vehicle
     from railti.model.wheel_rail.tabulated import TabulatedContact
 
     veh, contact, rails = sim.vehicle, sim.contact, sim.rails
-    if type(contact) is not TabulatedContact or type(rails) is not RailState or contact.rails is not rails \
-            or not veh.wheelsets.size or not veh.speed > 0.0:
+    # a Vehicle subclass may change the kinematics, frames or right-hand side (e.g. the
+    # corrugation passage's braked LoadedVehicle): the launches know only Vehicle's own
+    if type(veh) is not Vehicle or type(contact) is not TabulatedContact or type(rails) is not RailState \
+            or contact.rails is not rails or not veh.wheelsets.size or not veh.speed > 0.0:
         return None
     if contact.stage_buffers(veh.wheelsets.size) is None:
         return None
